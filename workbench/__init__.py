@@ -1,0 +1,3 @@
+"""Off-road vehicle optimisation workbench (Taghavifar & Mardani, 2017)."""
+
+__version__ = "0.1.0"

@@ -1,0 +1,310 @@
+"""Problem: named variables, objectives and constraints over a model family.
+
+A *family* is a physics model written once (NumPy or CasADi through
+``workbench.models.backend``) that maps named parameters to named outputs.
+A *Problem* picks some parameters as decision variables (with bounds), some
+outputs as objectives (with a sense) and some outputs as constraints (with
+limits), and fixes the rest of the parameters. It reads like the math::
+
+    minimise    accel_wk_rms(c_s, k_s)
+    subject to  travel_3sigma(c_s, k_s)   <= 0.08 m
+                tyre_load_ratio(c_s, k_s) <= 1/3
+                500 <= c_s <= 10000,  5e3 <= k_s <= 1e5
+
+Constraints are normalised to ``g(x) = (value - limit) / scale <= 0`` so that
+solvers see one convention; reports show the raw value and the limit.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, ClassVar, Literal
+
+import numpy as np
+
+Sense = Literal["min", "max"]
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """A model parameter: SI default, pint unit string, description."""
+
+    name: str
+    default: float | str
+    unit: str = ""
+    description: str = ""
+    choices: tuple[str, ...] = ()  # non-empty for categorical parameters
+
+
+@dataclass(frozen=True)
+class Output:
+    """A named model output (objective or constraint candidate)."""
+
+    name: str
+    unit: str = ""
+    description: str = ""
+
+
+@dataclass(frozen=True)
+class Variable:
+    name: str
+    lower: float
+    upper: float
+    unit: str = ""
+    description: str = ""
+    baseline: float | None = None  # the design we compare against (e.g. a stock damper)
+
+
+@dataclass(frozen=True)
+class Objective:
+    name: str
+    sense: Sense = "min"
+    unit: str = ""
+    description: str = ""
+
+    @property
+    def sign(self) -> float:
+        """+1 for minimise, -1 for maximise: solvers minimise ``sign * value``."""
+        return 1.0 if self.sense == "min" else -1.0
+
+
+@dataclass(frozen=True)
+class Constraint:
+    """``lower <= output <= upper`` (either side optional) or ``output == equal``."""
+
+    name: str
+    upper: float | None = None
+    lower: float | None = None
+    equal: float | None = None
+    unit: str = ""
+    description: str = ""
+
+    def rows(self) -> list[tuple[str, float, float]]:
+        """(kind, limit, sign) rows: g = sign * (value - limit) / scale."""
+        rows = []
+        if self.equal is not None:
+            rows.append(("==", self.equal, 1.0))
+        if self.upper is not None:
+            rows.append(("<=", self.upper, 1.0))
+        if self.lower is not None:
+            rows.append((">=", self.lower, -1.0))
+        return rows
+
+
+class Family:
+    """A physics model exposed as a problem family.
+
+    Subclasses set ``name``, ``description``, ``parameters`` and ``outputs`` and
+    implement :meth:`model`. ``model`` receives a mapping of parameter name to
+    value — NumPy arrays of shape ``(n,)`` for decision variables and floats
+    (or strings for categorical parameters) for fixed ones, or CasADi symbols —
+    and returns a mapping of output name to value of the same kind. It must be
+    written with ``workbench.models.backend`` functions so both kinds work.
+    """
+
+    name: ClassVar[str]
+    description: ClassVar[str]
+    equations: ClassVar[str] = ""  # book equation numbers the model implements
+    parameters: ClassVar[tuple[Parameter, ...]]
+    outputs: ClassVar[tuple[Output, ...]]
+
+    def model(self, values: Mapping[str, Any]) -> dict[str, Any]:
+        raise NotImplementedError
+
+    def domain(self, values: Mapping[str, Any], n: int) -> tuple[np.ndarray, list[str | None]]:
+        """Domain violation (>= 0, 0 inside) and a reason per point (NumPy only).
+
+        ``values`` is the same mapping :meth:`model` gets, for ``n`` points.
+        The default accepts every point. Families whose models have a domain
+        (positive stiffness, sinkage below the wheel radius, ...) override it.
+        """
+        return np.zeros(n), [None] * n
+
+    def figures(self, problem: Problem, x_best: Mapping[str, float]) -> list[tuple[str, str]]:
+        """Family-specific report figures as (caption, inline SVG) pairs."""
+        return []
+
+    @classmethod
+    def parameter(cls, name: str) -> Parameter:
+        return {p.name: p for p in cls.parameters}[name]
+
+    @classmethod
+    def output(cls, name: str) -> Output:
+        return {o.name: o for o in cls.outputs}[name]
+
+
+@dataclass
+class Evaluation:
+    """Objectives, constraints and outputs at ``n`` points.
+
+    ``F`` holds raw objective values ``(n, n_obj)`` (not sign-flipped);
+    ``G`` is ``(n, n_ineq)`` with ``G <= 0`` feasible; ``H`` is ``(n, n_eq)``
+    with ``H == 0`` feasible; ``domain`` is ``(n,)``, 0 inside the model's
+    domain; ``reasons`` says why a point is outside it.
+    """
+
+    F: np.ndarray
+    G: np.ndarray
+    H: np.ndarray
+    outputs: dict[str, np.ndarray]
+    domain: np.ndarray
+    reasons: list[str | None]
+
+    def violation(self, eq_tol: float = 1e-6) -> np.ndarray:
+        """Total constraint violation per point (0 for feasible points)."""
+        cv = self.domain.copy()
+        if self.G.shape[1]:
+            cv += np.maximum(self.G, 0.0).sum(axis=1)
+        if self.H.shape[1]:
+            cv += np.maximum(np.abs(self.H) - eq_tol, 0.0).sum(axis=1)
+        return cv
+
+    @property
+    def feasible(self) -> np.ndarray:
+        return self.violation() <= 0.0
+
+
+@dataclass
+class Symbolic:
+    """CasADi form of a problem: functions of the variable vector ``x``."""
+
+    x: Any  # casadi.MX column (n_var)
+    f: Any  # objective values (n_obj), raw
+    g: Any  # inequality rows (n_ineq), <= 0
+    h: Any  # equality rows (n_eq), == 0
+    outputs: dict[str, Any]
+
+
+@dataclass
+class Problem:
+    """An optimisation problem over a family (see module docstring)."""
+
+    name: str
+    family: Family
+    parameters: dict[str, float | str]
+    variables: list[Variable]
+    objectives: list[Objective]
+    constraints: list[Constraint] = field(default_factory=list)
+    title: str = ""
+    spec_sha256: str = ""
+
+    # ----------------------------------------------------------------- shape
+    @property
+    def n_var(self) -> int:
+        return len(self.variables)
+
+    @property
+    def n_obj(self) -> int:
+        return len(self.objectives)
+
+    @property
+    def lower(self) -> np.ndarray:
+        return np.array([v.lower for v in self.variables], dtype=float)
+
+    @property
+    def upper(self) -> np.ndarray:
+        return np.array([v.upper for v in self.variables], dtype=float)
+
+    @property
+    def sign(self) -> np.ndarray:
+        return np.array([o.sign for o in self.objectives])
+
+    @property
+    def variable_names(self) -> list[str]:
+        return [v.name for v in self.variables]
+
+    def constraint_rows(self) -> tuple[list[tuple[Constraint, str, float, float]], ...]:
+        """(inequality rows, equality rows) as (constraint, kind, limit, sign)."""
+        ineq, eq = [], []
+        for c in self.constraints:
+            for kind, limit, sign in c.rows():
+                (eq if kind == "==" else ineq).append((c, kind, limit, sign))
+        return ineq, eq
+
+    @staticmethod
+    def _scale(limit: float) -> float:
+        return max(abs(limit), 1e-12) if limit != 0 else 1.0
+
+    # ------------------------------------------------------------- evaluate
+    def values(self, X: np.ndarray) -> dict[str, Any]:
+        """Parameter mapping for a population ``X`` of shape ``(n, n_var)``."""
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        vals: dict[str, Any] = dict(self.parameters)
+        for j, v in enumerate(self.variables):
+            vals[v.name] = X[:, j]
+        return vals
+
+    def evaluate(self, X: np.ndarray) -> Evaluation:
+        """Vectorised evaluation of a population ``X`` of shape ``(n, n_var)``."""
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        n = X.shape[0]
+        vals = self.values(X)
+        domain, reasons = self.family.domain(vals, n)
+        with np.errstate(all="ignore"):
+            out = self.family.model(vals)
+        out = {k: np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy() for k, v in out.items()}
+        bad = ~np.all(np.isfinite(np.column_stack(list(out.values()))), axis=1) & (domain <= 0)
+        if bad.any():  # never a silent NaN: a non-finite output is a domain failure
+            domain = domain + bad
+            reasons = [r if not b else (r or "model output is not finite") for r, b in zip(reasons, bad)]
+        F = np.column_stack([out[o.name] for o in self.objectives]) if self.objectives else np.zeros((n, 0))
+        ineq, eq = self.constraint_rows()
+        G = np.column_stack([s * (out[c.name] - lim) / self._scale(lim) for c, _, lim, s in ineq]) \
+            if ineq else np.zeros((n, 0))
+        H = np.column_stack([(out[c.name] - lim) / self._scale(lim) for c, _, lim, _ in eq]) \
+            if eq else np.zeros((n, 0))
+        outside = domain > 0
+        if outside.any():  # keep solvers away from garbage: finite, dominated values
+            F = np.where(outside[:, None], np.where(self.sign > 0, 1e300, -1e300), F)
+            G = np.where(outside[:, None], np.nan_to_num(G, nan=1e300, posinf=1e300, neginf=1e300), G)
+            H = np.where(outside[:, None], np.nan_to_num(H, nan=1e300, posinf=1e300, neginf=1e300), H)
+        return Evaluation(F=F, G=G, H=H, outputs=out, domain=domain, reasons=reasons)
+
+    def evaluate_point(self, x: Mapping[str, float]) -> Evaluation:
+        """Evaluate one point given as name -> value (SI)."""
+        return self.evaluate(np.array([[x[v.name] for v in self.variables]]))
+
+    def as_dict(self, x: np.ndarray) -> dict[str, float]:
+        return {v.name: float(xi) for v, xi in zip(self.variables, np.ravel(x))}
+
+    # ------------------------------------------------------------- symbolic
+    def symbolic(self) -> Symbolic:
+        """CasADi form with exact derivatives (same model code as :meth:`evaluate`)."""
+        import casadi as ca
+
+        x = ca.MX.sym("x", self.n_var)
+        vals: dict[str, Any] = dict(self.parameters)
+        for j, v in enumerate(self.variables):
+            vals[v.name] = x[j]
+        out = self.family.model(vals)
+        f = ca.vertcat(*[out[o.name] for o in self.objectives])
+        ineq, eq = self.constraint_rows()
+        g = ca.vertcat(*[s * (out[c.name] - lim) / self._scale(lim) for c, _, lim, s in ineq])
+        h = ca.vertcat(*[(out[c.name] - lim) / self._scale(lim) for c, _, lim, _ in eq])
+        return Symbolic(x=x, f=f, g=g, h=h, outputs=out)
+
+    # -------------------------------------------------------------- helpers
+    def with_objectives(self, objectives: list[Objective], extra: list[Constraint] = ()) -> Problem:
+        """A copy with other objectives and extra constraints (ε-constraint sweeps)."""
+        return Problem(self.name, self.family, self.parameters, self.variables, objectives,
+                       [*self.constraints, *extra], self.title, self.spec_sha256)
+
+    def baseline(self) -> dict[str, float] | None:
+        """The baseline design, if every variable names one."""
+        if all(v.baseline is not None for v in self.variables):
+            return {v.name: float(v.baseline) for v in self.variables}
+        return None
+
+    def active(self, x: Mapping[str, float], rtol: float = 1e-3) -> dict[str, dict[str, Any]]:
+        """Each constraint's value at ``x``, its limit and whether it is active."""
+        ev = self.evaluate_point(x)
+        report = {}
+        for c in self.constraints:
+            value = float(ev.outputs[c.name][0])
+            limits = [lim for _, lim, _ in c.rows()]
+            active = any(abs(value - lim) <= rtol * self._scale(lim) for lim in limits)
+            report[c.name] = {"value": value, "lower": c.lower, "upper": c.upper,
+                              "equal": c.equal, "unit": c.unit, "active": bool(active)}
+        return report
+

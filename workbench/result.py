@@ -1,0 +1,65 @@
+"""Result: what one solver run on one problem with one seed produced.
+
+The JSON form (``Result.to_json``) is the ``result.json`` users read and the row
+the store keeps; ``docs/results.md`` documents every field.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+from typing import Any, Literal
+
+Status = Literal["optimal", "feasible", "infeasible", "failed", "budget"]
+STATUSES: tuple[str, ...] = ("optimal", "feasible", "infeasible", "failed", "budget")
+
+
+@dataclass
+class Result:
+    """One finished run.
+
+    ``x`` maps variable name to value (SI); ``objectives`` maps objective name to
+    its raw value; ``constraints`` maps constraint name to ``{"value", "lower",
+    "upper", "equal", "unit", "active"}``; ``outputs`` holds every named model
+    output at ``x``. ``history`` is a list of ``[evaluations, best feasible
+    objective]`` (raw sense; for several objectives, the hypervolume of the
+    feasible front). ``pareto`` lists ``{"x", "objectives"}`` for multi-objective
+    runs. ``certificate`` says what can be proved about ``x``.
+    """
+
+    problem: str
+    spec_sha256: str
+    solver: str
+    preset_sha256: str
+    seed: int
+    status: Status
+    x: dict[str, float] = field(default_factory=dict)
+    objectives: dict[str, float] = field(default_factory=dict)
+    constraints: dict[str, dict[str, Any]] = field(default_factory=dict)
+    outputs: dict[str, float] = field(default_factory=dict)
+    n_evaluations: int = 0
+    wall_time_s: float = 0.0
+    history: list[list[float]] = field(default_factory=list)
+    certificate: dict[str, Any] = field(default_factory=dict)
+    pareto: list[dict[str, dict[str, float]]] = field(default_factory=list)
+    message: str = ""
+    workbench_version: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    def to_json(self, indent: int | None = 2) -> str:
+        return json.dumps(self.to_dict(), indent=indent, allow_nan=False, default=float)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Result:
+        return cls(**data)
+
+    @classmethod
+    def from_json(cls, text: str) -> Result:
+        return cls.from_dict(json.loads(text))
+
+    @property
+    def ok(self) -> bool:
+        """True when the run produced a feasible point."""
+        return self.status in ("optimal", "feasible", "budget") and bool(self.x or self.pareto)

@@ -1,0 +1,37 @@
+"""Solvers: one signature, ``solve(problem, preset, seed) -> Result``.
+
+Adapters register themselves in :mod:`workbench.solvers.base`; importing this
+package imports every adapter module so the registry is complete.
+"""
+
+from __future__ import annotations
+
+import time
+
+from workbench import __version__
+from workbench.problems.base import Problem
+from workbench.result import Result
+from workbench.solvers.base import ALGORITHMS, SolverPreset, make_result, register
+
+__all__ = ["ALGORITHMS", "SolverPreset", "make_result", "register", "solve"]
+
+
+def solve(problem: Problem, preset: SolverPreset, seed: int) -> Result:
+    """Run ``preset`` on ``problem`` with ``seed``; same seed, same result.
+
+    A run that raises (a numerical failure inside a solver) becomes a
+    ``failed`` Result carrying the reason, so a comparison goes on.
+    """
+    adapter, _, multi = ALGORITHMS[preset.algorithm]
+    t0 = time.perf_counter()
+    if problem.n_obj > 1 and not multi:
+        raise ValueError(f"solver {preset.name!r} ({preset.algorithm}) is single-objective; "
+                         f"problem {problem.name!r} has {problem.n_obj} objectives")
+    try:
+        result = adapter(problem, preset, seed)
+    except (ArithmeticError, ValueError, RuntimeError, AssertionError, IndexError) as exc:
+        result = Result(problem=problem.name, spec_sha256=problem.spec_sha256, solver=preset.name,
+                        preset_sha256=preset.sha256, seed=int(seed), status="failed",
+                        message=f"{type(exc).__name__}: {exc}", workbench_version=__version__)
+    result.wall_time_s = time.perf_counter() - t0
+    return result
