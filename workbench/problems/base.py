@@ -247,7 +247,8 @@ class Problem:
         bad = ~np.all(np.isfinite(np.column_stack(list(out.values()))), axis=1) & (domain <= 0)
         if bad.any():  # never a silent NaN: a non-finite output is a domain failure
             domain = domain + bad
-            reasons = [r if not b else (r or "model output is not finite") for r, b in zip(reasons, bad)]
+            reasons = [(r or "model output is not finite") if b else r
+                       for r, b in zip(reasons, bad, strict=True)]
         F = np.column_stack([out[o.name] for o in self.objectives]) if self.objectives else np.zeros((n, 0))
         ineq, eq = self.constraint_rows()
         G = np.column_stack([s * (out[c.name] - lim) / self._scale(lim) for c, _, lim, s in ineq]) \
@@ -266,7 +267,7 @@ class Problem:
         return self.evaluate(np.array([[x[v.name] for v in self.variables]]))
 
     def as_dict(self, x: np.ndarray) -> dict[str, float]:
-        return {v.name: float(xi) for v, xi in zip(self.variables, np.ravel(x))}
+        return {v.name: float(xi) for v, xi in zip(self.variables, np.ravel(x), strict=True)}
 
     # ------------------------------------------------------------- symbolic
     def symbolic(self) -> Symbolic:
