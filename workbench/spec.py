@@ -163,7 +163,8 @@ def to_si(value: Raw, unit: str, file: str | Path, key: str) -> float:
 
 
 # --------------------------------------------------------------- helpers
-def _did_you_mean(name: str, allowed: typing.Iterable[str]) -> str:
+def did_you_mean(name: str, allowed: typing.Iterable[str]) -> str:
+    """'did you mean X? allowed: ...' for an unknown ``name``."""
     allowed = sorted(allowed)
     close = difflib.get_close_matches(name, allowed, n=1)
     hint = f"did you mean {close[0]!r}? " if close else ""
@@ -198,7 +199,7 @@ def _pydantic_error(file: str | Path, exc: ValidationError, root: type[BaseModel
     if err["type"] == "extra_forbidden":
         parent = _model_at(root, loc[:-1])
         allowed = parent.model_fields if parent else []
-        return SpecError(file, key, f"unknown key; {_did_you_mean(str(loc[-1]), allowed)}")
+        return SpecError(file, key, f"unknown key; {did_you_mean(str(loc[-1]), allowed)}")
     if err["type"] == "missing":
         return SpecError(file, key, "missing; this key is required")
     return SpecError(file, key, f"{err['msg']} (got {err.get('input')!r})")
@@ -240,7 +241,7 @@ def load_spec(path: str | Path) -> Spec:
         raise _pydantic_error(path, exc, SpecFile) from None
     if shape.family not in FAMILIES:
         raise SpecError(path, "family", f"unknown problem family {shape.family!r}; "
-                                        f"{_did_you_mean(shape.family, FAMILIES)}")
+                                        f"{did_you_mean(shape.family, FAMILIES)}")
     family = FAMILIES[shape.family]
     return Spec(path=str(path), name=shape.name or path.stem, family=shape.family,
                 title=shape.title, description=shape.description,
@@ -257,7 +258,7 @@ def _parameters(path: Path, family: type[Family], shape: SpecFile) -> dict[str, 
         if name not in known:
             where = "parameters" if name in shape.parameters else "variables"
             raise SpecError(path, f"{where}.{name}", f"unknown parameter of {family.name}; "
-                                                     f"{_did_you_mean(name, known)}")
+                                                     f"{did_you_mean(name, known)}")
     values: dict[str, float | str] = {}
     for p in family.parameters:
         if p.name in shape.variables:
@@ -299,7 +300,7 @@ def _variables(path: Path, family: type[Family], shape: SpecFile) -> list[Variab
 def _output(path: Path, family: type[Family], key: str, name: str):
     known = {o.name: o for o in family.outputs}
     if name not in known:
-        raise SpecError(path, key, f"unknown output of {family.name}; {_did_you_mean(name, known)}")
+        raise SpecError(path, key, f"unknown output of {family.name}; {did_you_mean(name, known)}")
     return known[name]
 
 
@@ -335,7 +336,7 @@ def _study(path: Path, shape: SpecFile) -> Study | None:
     for i, name in enumerate(shape.study.solvers):
         if not resolve(name, "solvers").exists():
             raise SpecError(path, f"study.solvers[{i}]", f"no solver preset {name!r}; "
-                                                         f"{_did_you_mean(name, preset_names())}")
+                                                         f"{did_you_mean(name, preset_names())}")
     s = shape.study
     return Study(solvers=list(s.solvers), repeats=s.repeats, budget=s.budget, first_seed=s.first_seed)
 
@@ -353,7 +354,7 @@ def load_preset(name_or_path: str | Path) -> SolverPreset:
     path = resolve(name_or_path, "solvers")
     if not path.exists() and path.suffix != ".toml":
         raise SpecError(path, "", f"no solver preset {str(name_or_path)!r}; "
-                                  f"{_did_you_mean(str(name_or_path), preset_names())}")
+                                  f"{did_you_mean(str(name_or_path), preset_names())}")
     raw = _read_toml(path)
     try:
         shape = PresetFile.model_validate(raw)
@@ -361,6 +362,6 @@ def load_preset(name_or_path: str | Path) -> SolverPreset:
         raise _pydantic_error(path, exc, PresetFile) from None
     if shape.algorithm not in ALGORITHMS:
         raise SpecError(path, "algorithm", f"unknown algorithm {shape.algorithm!r}; "
-                                           f"{_did_you_mean(shape.algorithm, ALGORITHMS)}")
+                                           f"{did_you_mean(shape.algorithm, ALGORITHMS)}")
     return SolverPreset(name=shape.name, algorithm=shape.algorithm, description=shape.description,
                         budget=shape.budget, options=dict(shape.options))

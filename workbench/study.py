@@ -1,0 +1,98 @@
+"""Run plans (problem x solver x seed) and the executors that carry them out.
+
+``plan`` lists the runs of a study; ``run_study`` sends the ones the store does
+not hold yet to an executor and stores each result as it comes back. An
+executor is anything with ``map(fn, runs) -> iterator of results`` yielding in
+completion order: :class:`SerialExecutor`, :class:`ProcessExecutor` (the
+default for comparisons) and, for clusters, a Dask executor with the same
+method.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from typing import Protocol
+
+from workbench.result import Result
+from workbench.solvers import SolverPreset, solve
+from workbench.spec import Spec
+from workbench.store import Key, Store
+
+
+@dataclass(frozen=True)
+class Run:
+    """One unit of work: a spec, a preset and a seed."""
+
+    spec: Spec
+    preset: SolverPreset
+    seed: int
+
+    @property
+    def key(self) -> Key:
+        return (self.spec.sha256, self.preset.sha256, self.seed)
+
+
+def plan(spec: Spec, presets: Iterable[SolverPreset], seeds: Iterable[int]) -> list[Run]:
+    """Every preset x every seed, presets outermost."""
+    seeds = list(seeds)
+    return [Run(spec, p, s) for p in presets for s in seeds]
+
+
+def execute(run: Run) -> Result:
+    """Build the problem and solve it (runs in a worker process)."""
+    return solve(run.spec.build(), run.preset, run.seed)
+
+
+class Executor(Protocol):
+    def map(self, fn: Callable[[Run], Result], runs: list[Run]) -> Iterator[Result]: ...
+
+
+class SerialExecutor:
+    """Runs in this process, one after another."""
+
+    def map(self, fn: Callable[[Run], Result], runs: list[Run]) -> Iterator[Result]:
+        for run in runs:
+            yield fn(run)
+
+
+class ProcessExecutor:
+    """Runs in ``workers`` local processes (spawned, so no state leaks between runs)."""
+
+    def __init__(self, workers: int):
+        self.workers = max(1, int(workers))
+
+    def map(self, fn: Callable[[Run], Result], runs: list[Run]) -> Iterator[Result]:
+        if not runs:
+            return
+        ctx = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(self.workers, mp_context=ctx) as pool:
+            futures = [pool.submit(fn, run) for run in runs]
+            try:
+                for fut in as_completed(futures):
+                    yield fut.result()
+            finally:  # Ctrl-C or an error: drop what has not started
+                for fut in futures:
+                    fut.cancel()
+
+
+def missing(runs: list[Run], store: Store) -> list[Run]:
+    """The runs of a plan whose results the store does not hold."""
+    done = store.keys()
+    return [r for r in runs if r.key not in done]
+
+
+def run_study(runs: list[Run], store: Store, executor: Executor,
+              on_result: Callable[[Result], None] | None = None) -> int:
+    """Run what ``store`` is missing of ``runs``, storing each result as it finishes.
+
+    Returns the number of runs carried out now.
+    """
+    todo = missing(runs, store)
+    for result in executor.map(execute, todo):
+        store.add(result)
+        if on_result is not None:
+            on_result(result)
+    return len(todo)
