@@ -14,6 +14,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
+import numpy as np
+
 from workbench import __version__
 from workbench.solvers import SolverPreset
 from workbench.spec import REPO_ROOT, Spec, SpecError, did_you_mean, load_preset, load_spec, to_si
@@ -137,10 +139,10 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         "objectives": {o.name: float(ev.F[0, j]) for j, o in enumerate(problem.objectives)},
         "constraints": problem.active(x),
         "feasible": bool(ev.feasible[0]),
-        "outputs": {k: float(v[0]) for k, v in ev.outputs.items()},
+        "outputs": {k: float(v[0]) if np.isfinite(v[0]) else None for k, v in ev.outputs.items()},
     }
     if args.json:
-        print(json.dumps(out, indent=2, allow_nan=True))
+        print(json.dumps(out, indent=2))
         return 0
     fam = problem.family
     _table(f"{spec.name} at the given point", ["variable", "value", "unit"],

@@ -1,0 +1,35 @@
+"""SQLite store: one row per (spec, preset, seed), durable across connections."""
+
+from __future__ import annotations
+
+import sqlite3
+
+from workbench.result import Result
+from workbench.store import Store
+
+
+def _result(seed: int, solver: str = "ga", value: float = 1.0) -> Result:
+    return Result(problem="p", spec_sha256="s" * 64, solver=solver, preset_sha256=solver * 8, seed=seed,
+                  status="feasible", x={"a": value}, objectives={"f": value}, history=[[1.0, value]])
+
+
+def test_add_is_idempotent_per_key_and_survives_reopening(tmp_path):
+    path = tmp_path / "r.sqlite"
+    with Store(path) as store:
+        assert store.add(_result(0))
+        assert store.add(_result(1))
+        assert not store.add(_result(0, value=99.0))  # same key: kept once, first wins
+        assert store.add(_result(0, solver="de"))
+    with Store(path) as store:
+        assert len(store) == 3
+        assert store.keys() == {("s" * 64, "ga" * 8, 0), ("s" * 64, "ga" * 8, 1), ("s" * 64, "de" * 8, 0)}
+        got = store.results("s" * 64, ["ga" * 8])
+        assert [(r.seed, r.objectives["f"]) for r in got] == [(0, 1.0), (1, 1.0)]
+        assert got[0] == _result(0)  # the JSON round trip loses nothing
+
+
+def test_store_uses_write_ahead_logging(tmp_path):
+    path = tmp_path / "r.sqlite"
+    Store(path).close()
+    mode = sqlite3.connect(path).execute("PRAGMA journal_mode").fetchone()[0]
+    assert mode == "wal"
