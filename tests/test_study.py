@@ -1,0 +1,79 @@
+"""Studies: executors agree run for run; a killed compare resumes without loss or duplicates."""
+
+from __future__ import annotations
+
+import os
+import signal
+import sqlite3
+import subprocess
+import time
+from pathlib import Path
+
+from tests.conftest import REPO, WORKBENCH
+from workbench import study
+from workbench.spec import load_preset, load_spec
+from workbench.store import Store
+
+
+def _small_spec(tmp_path: Path, budget: int = 600, repeats: int = 4) -> Path:
+    text = (REPO / "problems" / "damper_tuning.toml").read_text()
+    text = text.replace("repeats = 30", f"repeats = {repeats}").replace("budget = 5000", f"budget = {budget}")
+    text = text.replace('solvers = ["ipopt", "slsqp", "ga", "de", "pso"]', 'solvers = ["ga", "de"]')
+    path = tmp_path / "small.toml"
+    path.write_text(text)
+    return path
+
+
+def _comparable(result) -> tuple:
+    return (result.solver, result.seed, result.status, result.x, result.objectives,
+            result.n_evaluations, result.history)
+
+
+def test_process_executor_matches_serial_run_for_run(tmp_path):
+    spec = load_spec(_small_spec(tmp_path, budget=300, repeats=2))
+    presets = [load_preset(n).with_budget(300) for n in ("ga", "de")]
+    runs = study.plan(spec, presets, [0, 1])
+    with Store(tmp_path / "a.sqlite") as a, Store(tmp_path / "b.sqlite") as b:
+        assert study.run_study(runs, a, study.SerialExecutor()) == 4
+        assert study.run_study(runs, b, study.ProcessExecutor(2)) == 4
+        assert study.run_study(runs, b, study.ProcessExecutor(2)) == 0  # nothing missing
+        assert sorted(map(_comparable, a.results())) == sorted(map(_comparable, b.results()))
+
+
+def _rows(db: Path) -> list[tuple]:
+    if not db.exists():
+        return []
+    try:
+        con = sqlite3.connect(db, timeout=5)
+        return con.execute("SELECT solver, seed FROM runs").fetchall()
+    except sqlite3.OperationalError:
+        return []
+
+
+def test_compare_killed_with_sigkill_resumes_to_the_same_results(tmp_path):
+    spec_path = _small_spec(tmp_path, budget=1500, repeats=6)
+    out = tmp_path / "killed"
+    db = out / "results.sqlite"
+    args = [WORKBENCH, "compare", str(spec_path), "--workers", "2", "--out", str(out)]
+    proc = subprocess.Popen(args, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 240
+    while len(_rows(db)) < 3 and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert proc.poll() is None, "the study finished before it could be killed; make it longer"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    stored = len(_rows(db))
+    assert 3 <= stored < 12
+
+    resumed = subprocess.run(args, cwd=REPO, capture_output=True, text=True, timeout=300)
+    assert resumed.returncode == 0, resumed.stderr
+    assert f"{12 - stored} run now" in resumed.stdout, resumed.stdout
+    rows = _rows(db)
+    assert len(rows) == 12 and len(set(rows)) == 12  # nothing lost, nothing twice
+    assert sorted(rows) == sorted((s, seed) for s in ("ga", "de") for seed in range(6))
+
+    clean = tmp_path / "clean"
+    subprocess.run([*args[:-1], str(clean)], cwd=REPO, check=True, capture_output=True, timeout=300)
+    with Store(db) as a, Store(clean / "results.sqlite") as b:
+        assert sorted(map(_comparable, a.results())) == sorted(map(_comparable, b.results()))
+    assert (out / "index.html").exists()
