@@ -1,0 +1,68 @@
+"""The quarter-car ride family as a Problem: NumPy and CasADi agree, domains, the evaluate CLI."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from workbench.spec import load_spec
+
+
+@pytest.fixture(scope="module")
+def problem():
+    return load_spec("problems/damper_tuning.toml").build()
+
+
+def test_population_and_symbolic_forms_agree(problem):
+    import casadi as ca
+
+    rng = np.random.default_rng(1)
+    X = problem.lower + rng.random((7, problem.n_var)) * (problem.upper - problem.lower)
+    ev = problem.evaluate(X)
+    sym = problem.symbolic()
+    fn = ca.Function("p", [sym.x], [sym.f, sym.g])
+    for i, x in enumerate(X):
+        f, g = (np.asarray(v).ravel() for v in fn(x))
+        np.testing.assert_allclose(f, ev.F[i], rtol=1e-9)
+        np.testing.assert_allclose(g, ev.G[i], rtol=1e-9, atol=1e-12)
+
+
+def test_exact_gradient_matches_central_differences(problem):
+    import casadi as ca
+
+    sym = problem.symbolic()
+    grad = ca.Function("g", [sym.x], [ca.jacobian(sym.f[0], sym.x)])
+    x = np.array([1800.0, 25000.0])
+    exact = np.asarray(grad(x)).ravel()
+    h = 1e-6 * x
+    f = lambda z: problem.evaluate(z[None]).F[0, 0]  # noqa: E731
+    fd = [(f(x + e) - f(x - e)) / (2 * e.max()) for e in np.diag(h)]
+    np.testing.assert_allclose(exact, fd, rtol=1e-5)
+
+
+def test_negative_damping_is_an_infeasible_point_with_a_reason(problem):
+    ev = problem.evaluate(np.array([[-10.0, 20000.0], [1500.0, 20000.0]]))
+    assert ev.domain[0] > 0 and ev.domain[1] == 0
+    assert "damping = -10 must be > 0" in ev.reasons[0] and ev.reasons[1] is None
+    assert np.all(np.isfinite(ev.F)) and not ev.feasible[0]
+
+
+def test_evaluate_cli_natural_frequencies_match_eq_3_90_by_hand(cli):
+    proc = cli("evaluate", "problems/damper_tuning.toml", "--set", "damping=2 kN*s/m",
+               "--set", "spring_stiffness=15 kN/m", "--json")
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    assert out["x"] == {"damping": 2000.0, "spring_stiffness": 15000.0}
+    # Eq. 3.90 with book indices: 1 = unsprung (m1, k1 tyre), 2 = sprung (m2, k2 spring)
+    m1, m2, k1, k2 = 50.0, 400.0, 200000.0, 15000.0
+    a = ((k1 + k2) * m2 + k2 * m1) / (m1 * m2)
+    b = np.sqrt(a**2 - 4 * k1 * k2 / (m1 * m2))
+    f1, f2 = np.sqrt((a - b) / 2) / (2 * np.pi), np.sqrt((a + b) / 2) / (2 * np.pi)
+    assert out["outputs"]["body_frequency"] == pytest.approx(f1, rel=1e-12)
+    assert out["outputs"]["wheel_frequency"] == pytest.approx(f2, rel=1e-12)
+    assert out["outputs"]["travel_3sigma"] == pytest.approx(3 * out["outputs"]["travel_rms"], rel=1e-12)
+    static = 450.0 * 9.80665
+    assert out["outputs"]["tyre_load_ratio"] == pytest.approx(out["outputs"]["tyre_load_rms"] / static)
+    assert out["constraints"]["travel_3sigma"]["upper"] == 0.08
