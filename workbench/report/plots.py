@@ -1,0 +1,262 @@
+"""Report figures: matplotlib figures rendered to inline SVG strings.
+
+Every function returns the text of one ``<svg>`` element, ready to be placed in
+an HTML page: no XML prologue, no external files, no fonts to fetch. Text stays
+text (``svg.fonttype = "none"``), lines are subsampled to a few hundred vertices
+and the output is deterministic (fixed hash salt, no date), so reports are small
+and diffable.
+
+Examples
+--------
+>>> import numpy as np
+>>> svg = transmissibility_svg(np.logspace(-1, 1, 50), {"baseline": np.ones(50)}, ylabel="|H|")
+>>> svg.startswith("<svg")
+True
+"""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Mapping, Sequence
+
+import matplotlib
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+MAX_POINTS = 400  # vertices per drawn line, after subsampling
+GRID_POINTS = 200  # evaluation-grid points for convergence curves
+
+_STYLE = {
+    "svg.fonttype": "none",
+    "svg.hashsalt": "workbench",
+    "font.family": "sans-serif",
+    "font.size": 9.0,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+    "axes.grid": True,
+    "grid.color": "#d9d9d9",
+    "grid.linewidth": 0.6,
+    "axes.prop_cycle": matplotlib.cycler(color=[
+        "#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf",
+    ]),
+}
+_SIZE = (6.4, 3.6)  # inches; scaled to the page width by CSS
+
+
+_styled = matplotlib.rc_context(_STYLE)  # decorator: the report style, no global state
+
+
+def _figure() -> tuple[Figure, Axes]:
+    fig = Figure(figsize=_SIZE, layout="constrained")
+    return fig, fig.add_subplot()
+
+
+def _to_svg(fig: Figure) -> str:
+    """Serialise ``fig`` to the text of its ``<svg>`` element."""
+    buf = io.StringIO()
+    fig.savefig(buf, format="svg", metadata={"Date": None})
+    text = buf.getvalue()
+    return text[text.index("<svg"):].strip()
+
+
+def _subsample(*arrays: np.ndarray, n: int = MAX_POINTS) -> tuple[np.ndarray, ...]:
+    """Keep at most ``n`` evenly spaced points (always the first and last)."""
+    size = len(arrays[0])
+    if size <= n:
+        return arrays
+    idx = np.unique(np.linspace(0, size - 1, n).round().astype(int))
+    return tuple(a[idx] for a in arrays)
+
+
+def _colors(keys: Mapping[str, object], colors: Mapping[str, str] | None) -> dict[str, str]:
+    """``colors`` completed with the colour cycle for keys it does not name."""
+    return {k: (colors or {}).get(k, f"C{i % 8}") for i, k in enumerate(keys)}
+
+
+@_styled
+def transmissibility_svg(freq: np.ndarray, curves: Mapping[str, np.ndarray], ylabel: str) -> str:
+    """Frequency-response magnitudes on log-log axes.
+
+    Parameters
+    ----------
+    freq
+        Frequencies in Hz, shape ``(n,)``, positive.
+    curves
+        Label (e.g. ``"baseline"``, ``"optimised"``) to magnitude, each shape ``(n,)``.
+    ylabel
+        Y-axis label, with units.
+
+    Returns
+    -------
+    str
+        The ``<svg>`` element.
+    """
+    fig, ax = _figure()
+    freq = np.asarray(freq, dtype=float)
+    for label, mag in curves.items():
+        f, m = _subsample(freq, np.abs(np.asarray(mag, dtype=float)))
+        ax.loglog(f, m, label=label, linewidth=1.4)
+    ax.set_xlabel("frequency (Hz)")
+    ax.set_ylabel(ylabel)
+    if curves:
+        ax.legend(frameon=False)
+    return _to_svg(fig)
+
+
+def step_curve(history: Sequence[Sequence[float]], grid: np.ndarray, sense: str) -> np.ndarray:
+    """Best-so-far value of a step history on an evaluation grid.
+
+    Parameters
+    ----------
+    history
+        ``[[evaluations, value], ...]``; non-finite values are ignored.
+    grid
+        Evaluation counts at which to read the curve.
+    sense
+        ``"min"`` or ``"max"``: which way is better.
+
+    Returns
+    -------
+    numpy.ndarray
+        Same shape as ``grid``; NaN before the first recorded evaluation, the
+        last best-so-far value after the final one.
+    """
+    h = np.asarray(history, dtype=float).reshape(-1, 2)
+    h = h[np.isfinite(h).all(axis=1)]
+    out = np.full(np.shape(grid), np.nan)
+    if not len(h):
+        return out
+    h = h[np.argsort(h[:, 0], kind="stable")]
+    best = (np.minimum if sense == "min" else np.maximum).accumulate(h[:, 1])
+    idx = np.searchsorted(h[:, 0], grid, side="right") - 1
+    seen = idx >= 0
+    out[seen] = best[idx[seen]]
+    return out
+
+
+@_styled
+def convergence_svg(histories: Mapping[str, Sequence[Sequence[Sequence[float]]]], *,
+                    sense: str = "min", ylabel: str = "best feasible objective",
+                    target: float | None = None, colors: Mapping[str, str] | None = None) -> str:
+    """Median best-so-far vs evaluations per solver, with the IQR across seeds.
+
+    Each run's step history is read on a common, log-spaced evaluation grid
+    (:func:`step_curve`); the median and the 25–75 % band are taken over the
+    runs that have a value at each grid point. A solver's curve ends at the
+    last evaluation any of its runs recorded.
+
+    Parameters
+    ----------
+    histories
+        Solver name to a list of run histories (``[[evaluations, value], ...]``).
+    sense
+        ``"min"`` or ``"max"``.
+    ylabel
+        Y-axis label, with units.
+    target
+        Best known value, drawn as a dashed line.
+    colors
+        Solver name to matplotlib colour, to keep solvers alike across figures
+        (default: the colour cycle in the order of ``histories``).
+
+    Returns
+    -------
+    str
+        The ``<svg>`` element.
+    """
+    fig, ax = _figure()
+    ends = {s: max((e for h in runs for e, v in h if np.isfinite(e) and np.isfinite(v)),
+                   default=None) for s, runs in histories.items()}
+    evals = [e for runs in histories.values() for h in runs for e, v in h
+             if np.isfinite(e) and np.isfinite(v)]
+    if evals:
+        lo, hi = max(min(evals), 1.0), max(max(evals), 1.0)
+        grid = np.unique([*np.geomspace(lo, max(hi, lo * 1.0001), GRID_POINTS),
+                          *(e for e in ends.values() if e is not None)])
+        colors = _colors(histories, colors)
+        for solver, runs in histories.items():
+            curves = np.array([step_curve(h, grid, sense) for h in runs]).reshape(-1, grid.size)
+            seen = np.isfinite(curves).any(axis=0) & (grid <= (ends[solver] or 0.0))
+            if not seen.any():
+                continue
+            g, c = grid[seen], curves[:, seen]
+            q25, med, q75 = np.nanpercentile(c, [25, 50, 75], axis=0)
+            label = f"{solver} (median of {len(runs)})" if len(runs) > 1 else solver
+            ax.step(g, med, where="post", linewidth=1.5, label=label, color=colors[solver])
+            if len(runs) > 1:
+                ax.fill_between(g, q25, q75, step="post", alpha=0.2, color=colors[solver],
+                                linewidth=0)
+        ax.set_xscale("log")
+        values = [v for runs in histories.values() for h in runs for _, v in h if np.isfinite(v)]
+        if target is not None:
+            values.append(target)
+        if min(values) > 0 and max(values) / min(values) > 20:
+            ax.set_yscale("log")
+    if target is not None:
+        ax.axhline(target, color="#555555", linestyle="--", linewidth=0.9, label="best known")
+    ax.set_xlabel("model evaluations")
+    ax.set_ylabel(ylabel)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(frameon=False, fontsize=8)
+    else:
+        ax.text(0.5, 0.5, "no feasible history recorded", transform=ax.transAxes,
+                ha="center", va="center", color="#777777")
+    return _to_svg(fig)
+
+
+@_styled
+def pareto_svg(fronts: Mapping[str, Sequence[np.ndarray]], *, xlabel: str, ylabel: str,
+               best: Mapping[str, int] | None = None, reference: str | None = None,
+               colors: Mapping[str, str] | None = None) -> str:
+    """Pareto fronts in the plane of the first two objectives.
+
+    Parameters
+    ----------
+    fronts
+        Solver name to a list of fronts, one per run, each ``(m, >= 2)`` raw
+        objective values.
+    xlabel, ylabel
+        Axis labels for the first and second objective, with units.
+    best
+        Solver name to the index of its best run (by hypervolume): drawn bold,
+        the other runs thin, showing the spread across seeds.
+    reference
+        The solver whose front is the reference (the gradient ε-constraint
+        sweep): a dashed line with open markers, beneath the others.
+    colors
+        Solver name to matplotlib colour (as in :func:`convergence_svg`).
+
+    Returns
+    -------
+    str
+        The ``<svg>`` element.
+    """
+    fig, ax = _figure()
+    best = dict(best or {})
+    colors = _colors(fronts, colors)
+    for solver in fronts:
+        color = colors[solver]
+        runs = [np.atleast_2d(np.asarray(F, dtype=float)) for F in fronts[solver]]
+        runs = [F[np.argsort(F[:, 0])] for F in runs if F.size]
+        if not runs:
+            continue
+        pick = min(best.get(solver, 0), len(runs) - 1)
+        for i, F in enumerate(runs):
+            x, y = _subsample(F[:, 0], F[:, 1])
+            if solver == reference and i == pick:
+                ax.plot(x, y, "--o", color=color, markersize=4.5, linewidth=0.9,
+                        markerfacecolor="none", label=f"{solver} (reference)", zorder=2)
+            elif i == pick:
+                ax.plot(x, y, "o", color=color, markersize=3.0, zorder=4,
+                        label=f"{solver} (best of {len(runs)})" if len(runs) > 1 else solver)
+            else:
+                ax.plot(x, y, ".", color=color, markersize=2.5, alpha=0.4, zorder=3)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(frameon=False, fontsize=8)
+    else:
+        ax.text(0.5, 0.5, "no Pareto front recorded", transform=ax.transAxes,
+                ha="center", va="center", color="#777777")
+    return _to_svg(fig)

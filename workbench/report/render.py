@@ -1,0 +1,338 @@
+"""Render run and comparison reports: one self-contained ``index.html`` each.
+
+The page is built from plain view dicts (this module) and jinja2 templates
+(``templates/``): ``run.html`` and ``comparison.html`` extend ``base.html`` and
+share the problem statement, solution and provenance macros of
+``macros.html``. Figures are inline SVG (:mod:`workbench.report.plots`); the
+page needs no network, no JavaScript and no file beside it.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import jinja2
+import numpy as np
+from markupsafe import Markup
+
+from workbench import __version__
+from workbench.problems.base import Problem
+from workbench.report import statistics
+from workbench.report.formatting import format_number, format_unit
+from workbench.report.plots import convergence_svg, pareto_svg
+from workbench.result import Result
+
+if TYPE_CHECKING:
+    from workbench.solvers.base import SolverPreset
+
+REFERENCE_ALGORITHM = "ipopt"  # presets of this algorithm give the reference Pareto front
+BOUND_RTOL = 1e-6  # a variable this close (relative to its range) to a bound is "at bound"
+
+
+# ------------------------------------------------------------------ public API
+def render_run(problem: Problem, result: Result, out_dir: Path,
+               preset: SolverPreset | None = None) -> Path:
+    """Write the report of one run to ``out_dir/index.html``.
+
+    Parameters
+    ----------
+    problem
+        The problem the run solved.
+    result
+        The run, failed or not.
+    out_dir
+        Directory to write to (created if missing).
+    preset
+        The solver preset, shown in the provenance footer when given.
+
+    Returns
+    -------
+    pathlib.Path
+        The written ``index.html``.
+    """
+    figures = _family_figures(problem, result)
+    if result.history:
+        sense = _history_sense(problem)
+        figures.append(("Best feasible value vs model evaluations", Markup(convergence_svg(
+            {result.solver: [result.history]}, sense=sense, ylabel=_history_label(problem)))))
+    if problem.n_obj > 1 and result.pareto:
+        figures.append(_pareto_figure(problem, [result], reference=None))
+    page = _template("run.html").render(
+        title=_title(problem), problem=problem_view(problem), run=solution_view(problem, result),
+        figures=figures,
+        provenance=provenance_view(problem, [result], {result.solver: preset} if preset else {}))
+    return _write(out_dir, page)
+
+
+def render_comparison(problem: Problem, results: Sequence[Result], out_dir: Path,
+                      presets: Mapping[str, SolverPreset] | None = None) -> Path:
+    """Write the comparison report of many runs (every solver × seeds) to ``out_dir/index.html``.
+
+    Parameters
+    ----------
+    problem
+        The problem every run solved.
+    results
+        All runs, failed ones included; an empty list or only failed runs
+        still render.
+    out_dir
+        Directory to write to (created if missing).
+    presets
+        Solver (preset) name to preset, shown in the provenance footer; a
+        preset of algorithm ``"ipopt"`` names the reference Pareto front.
+
+    Returns
+    -------
+    pathlib.Path
+        The written ``index.html``.
+    """
+    presets = dict(presets or {})
+    reference = next((name for name, p in presets.items() if p.algorithm == REFERENCE_ALGORITHM),
+                     statistics.REFERENCE_SOLVER)
+    multi = problem.n_obj > 1
+    colors = {s: f"C{i % 8}" for i, s in enumerate(dict.fromkeys(r.solver for r in results))}
+    runs = statistics.run_table(problem, results, reference_solver=reference)
+    best = _best_run(results, runs, multi, reference)
+    figures = []
+    histories: dict[str, list[list[list[float]]]] = {}
+    for r in results:
+        if r.history:
+            histories.setdefault(r.solver, []).append(r.history)
+    if histories:
+        target = None if multi else statistics.best_known(problem, results)
+        figures.append(("Median best feasible value vs model evaluations; band: 25–75 % "
+                        "across seeds", Markup(convergence_svg(
+                            histories, sense=_history_sense(problem),
+                            ylabel=_history_label(problem), target=target, colors=colors))))
+    if multi and any(r["feasible"] for r in runs):
+        figures.append(_pareto_figure(problem, results, reference, colors))
+    page = _template("comparison.html").render(
+        title=_title(problem), problem=problem_view(problem), multi=multi, reference=reference,
+        table=statistics.comparison_table(problem, results, reference_solver=reference),
+        runs=runs, failed=[r for r in runs if not r["feasible"]],
+        best=solution_view(problem, best) if best else None,
+        best_figures=_family_figures(problem, best) if best else [], figures=figures,
+        provenance=provenance_view(problem, results, presets))
+    return _write(out_dir, page)
+
+
+# --------------------------------------------------------------------- views
+def problem_view(problem: Problem) -> dict[str, Any]:
+    """The problem statement: family, variables, objectives, constraints, parameters."""
+    fam = problem.family
+    outputs = {o.name: o for o in fam.outputs}
+    params = {p.name: p for p in fam.parameters}
+    variable_names = set(problem.variable_names)
+    return {
+        "name": problem.name, "title": _title(problem),
+        "family": fam.name, "description": fam.description.rstrip("."),
+        "equations": fam.equations.rstrip("."),
+        "variables": [{"name": v.name, "lower": v.lower, "upper": v.upper, "unit": v.unit,
+                       "baseline": v.baseline,
+                       "description": v.description or _describe(params, v.name)}
+                      for v in problem.variables],
+        "objectives": [{"name": o.name, "sense": "minimise" if o.sense == "min" else "maximise",
+                        "unit": o.unit or _unit(outputs, o.name),
+                        "description": o.description or _describe(outputs, o.name)}
+                       for o in problem.objectives],
+        "constraints": [{"name": c.name, "limit": _limit(c.lower, c.upper, c.equal),
+                         "unit": c.unit or _unit(outputs, c.name),
+                         "description": c.description or _describe(outputs, c.name)}
+                        for c in problem.constraints],
+        "parameters": [{"name": name, "value": value, "unit": _unit(params, name),
+                        "description": _describe(params, name)}
+                       for name, value in problem.parameters.items()
+                       if name not in variable_names],
+    }
+
+
+def solution_view(problem: Problem, result: Result) -> dict[str, Any]:
+    """One run's solution: x, objectives, constraints, outputs, certificate, Pareto points.
+
+    Where the problem has a baseline design, its objective, constraint and
+    output values stand beside the run's.
+    """
+    fam = problem.family
+    outputs = {o.name: o for o in fam.outputs}
+    base = _baseline_outputs(problem)
+    variables = []
+    for v in problem.variables:
+        value = result.x.get(v.name)
+        tol = BOUND_RTOL * (v.upper - v.lower)
+        at = None if value is None else ("lower" if value <= v.lower + tol else
+                                         "upper" if value >= v.upper - tol else None)
+        variables.append({"name": v.name, "value": value, "unit": v.unit, "lower": v.lower,
+                          "upper": v.upper, "baseline": v.baseline, "at_bound": at})
+    objectives = [{"name": o.name, "value": result.objectives.get(o.name),
+                   "sense": o.sense, "unit": o.unit or _unit(outputs, o.name),
+                   "baseline": base.get(o.name)} for o in problem.objectives]
+    constraints = [{"name": name, "value": c.get("value"),
+                    "limit": _limit(c.get("lower"), c.get("upper"), c.get("equal")),
+                    "unit": c.get("unit") or _unit(outputs, name), "active": c.get("active"),
+                    "baseline": base.get(name)} for name, c in result.constraints.items()]
+    names = [*(o.name for o in fam.outputs if o.name in result.outputs),
+             *(n for n in result.outputs if n not in outputs)]
+    model_outputs = [{"name": n, "value": result.outputs[n], "unit": _unit(outputs, n),
+                      "description": _describe(outputs, n), "baseline": base.get(n)}
+                     for n in names]
+    return {
+        "solver": result.solver, "seed": result.seed, "status": result.status,
+        "message": result.message, "feasible": result.ok,
+        "n_evaluations": result.n_evaluations, "wall_time_s": result.wall_time_s,
+        "has_baseline": bool(base), "variables": variables, "objectives": objectives,
+        "constraints": constraints, "outputs": model_outputs,
+        "certificate": [{"name": k, "value": v} for k, v in result.certificate.items()],
+        "pareto": {"variables": problem.variable_names,
+                   "objectives": [o.name for o in problem.objectives],
+                   "points": [{"x": [p["x"].get(n) for n in problem.variable_names],
+                               "objectives": [p["objectives"].get(o.name)
+                                              for o in problem.objectives]}
+                              for p in result.pareto]},
+    }
+
+
+def provenance_view(problem: Problem, results: Sequence[Result],
+                    presets: Mapping[str, SolverPreset]) -> dict[str, Any]:
+    """What makes the numbers traceable: versions, spec and preset hashes, seeds, date."""
+    solvers = []
+    for name in dict.fromkeys(r.solver for r in results):
+        mine = [r for r in results if r.solver == name]
+        preset = presets.get(name)
+        shas = sorted({r.preset_sha256 for r in mine if r.preset_sha256}
+                      or ({preset.sha256} if preset else set()))
+        solvers.append({"name": name, "algorithm": preset.algorithm if preset else None,
+                        "budget": preset.budget if preset else None,
+                        "options": preset.options if preset else {},
+                        "preset_sha256": shas, "seeds": sorted(r.seed for r in mine)})
+    specs = {r.spec_sha256 for r in results if r.spec_sha256}
+    return {
+        "generated": dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M:%S UTC"),
+        "renderer_version": __version__,
+        "result_versions": sorted({r.workbench_version for r in results if r.workbench_version}),
+        "spec_sha256": problem.spec_sha256,
+        "foreign_specs": sorted(specs - {problem.spec_sha256}),
+        "solvers": solvers,
+    }
+
+
+# ------------------------------------------------------------------- helpers
+def _title(problem: Problem) -> str:
+    return problem.title or problem.name
+
+
+def _unit(items: Mapping[str, Any], name: str) -> str:
+    return getattr(items.get(name), "unit", "")
+
+
+def _describe(items: Mapping[str, Any], name: str) -> str:
+    return getattr(items.get(name), "description", "")
+
+
+def _limit(lower: float | None, upper: float | None, equal: float | None) -> str:
+    """``= a``, ``≤ b``, ``≥ a`` or ``a … b`` with formatted numbers."""
+    if equal is not None:
+        return f"= {format_number(equal)}"
+    if lower is not None and upper is not None:
+        return f"{format_number(lower)} … {format_number(upper)}"
+    if upper is not None:
+        return f"≤ {format_number(upper)}"
+    if lower is not None:
+        return f"≥ {format_number(lower)}"
+    return ""
+
+
+def _baseline_outputs(problem: Problem) -> dict[str, float]:
+    """Every model output at the baseline design ({} without a baseline)."""
+    base = problem.baseline()
+    if base is None:
+        return {}
+    ev = problem.evaluate_point(base)
+    if ev.domain[0] > 0:
+        return {}
+    return {k: float(v[0]) for k, v in ev.outputs.items()}
+
+
+def _family_figures(problem: Problem, result: Result) -> list[tuple[str, Markup]]:
+    if not result.ok or len(result.x) != problem.n_var:
+        return []
+    return [(caption, Markup(svg)) for caption, svg in problem.family.figures(problem, result.x)]
+
+
+def _history_sense(problem: Problem) -> str:
+    """Which way the recorded history improves: hypervolume grows for several objectives."""
+    if problem.n_obj > 1 or not problem.objectives:
+        return "max"
+    return problem.objectives[0].sense
+
+
+def _history_label(problem: Problem) -> str:
+    if problem.n_obj > 1:
+        return "feasible-front hypervolume (as recorded)"
+    o = problem.objectives[0]
+    unit = format_unit(o.unit or _unit({x.name: x for x in problem.family.outputs}, o.name))
+    return f"{o.name} ({unit})" if unit else o.name
+
+
+def _pareto_figure(problem: Problem, results: Sequence[Result], reference: str | None,
+                   colors: Mapping[str, str] | None = None) -> tuple[str, Markup]:
+    fronts: dict[str, list[np.ndarray]] = {}
+    hvs: dict[str, list[float]] = {}
+    for r, hv in zip(results, statistics.run_hypervolumes(problem, results)):
+        if hv is not None:
+            fronts.setdefault(r.solver, []).append(statistics.front(problem, r))
+            hvs.setdefault(r.solver, []).append(hv)
+    best = {s: int(np.argmax(v)) for s, v in hvs.items()}
+    outputs = {o.name: o for o in problem.family.outputs}
+    labels = []
+    for o in problem.objectives[:2]:
+        unit = format_unit(o.unit or _unit(outputs, o.name))
+        labels.append(f"{o.name} ({unit})" if unit else o.name)
+    caption = ("Pareto fronts: each run's front (faint), each solver's best run by "
+               "hypervolume (bold)" + (f", the {reference} ε-constraint front (dashed)"
+                                       if reference in fronts else ""))
+    if problem.n_obj > 2:
+        caption += f"; first two of {problem.n_obj} objectives"
+    return caption, Markup(pareto_svg(fronts, xlabel=labels[0], ylabel=labels[1], best=best,
+                                      reference=reference, colors=colors))
+
+
+def _best_run(results: Sequence[Result], runs: Sequence[dict[str, Any]], multi: bool,
+              reference: str) -> Result | None:
+    """The run whose solution the comparison shows.
+
+    Single objective: a successful run (the best feasible objective). Several:
+    the reference solver's best-hypervolume run, else the best-hypervolume run.
+    """
+    if multi:
+        scored = [(r.solver == reference, row["hypervolume"], i)
+                  for i, (r, row) in enumerate(zip(results, runs)) if row["feasible"]]
+        return results[max(scored)[2]] if scored else None
+    return next((r for r, row in zip(results, runs) if row["success"]), None)
+
+
+def _environment() -> jinja2.Environment:
+    env = jinja2.Environment(
+        loader=jinja2.PackageLoader("workbench.report", "templates"),
+        autoescape=jinja2.select_autoescape(["html"]),
+        undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True)
+    env.filters["num"] = format_number
+    env.filters["unit"] = format_unit
+    return env
+
+
+_ENV = _environment()
+
+
+def _template(name: str) -> jinja2.Template:
+    return _ENV.get_template(name)
+
+
+def _write(out_dir: Path, page: str) -> Path:
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path = out_dir / "index.html"
+    path.write_text(page, encoding="utf-8")
+    return path

@@ -1,0 +1,231 @@
+"""Comparison statistics over many runs (every solver × seeds) of one problem.
+
+Single objective
+    A run is *feasible* when it produced a feasible point (:attr:`Result.ok`)
+    with a finite objective. The *best known* value is the best feasible
+    objective over all runs. A run *succeeds* when it is feasible and within
+    ``rtol`` (relative) of the best known value. Its *evaluations to target* is
+    the first evaluation count in its history at which the best-so-far value is
+    within ``rtol`` of the best known value.
+
+Several objectives
+    Each feasible run's Pareto front is turned to minimisation (``sign * F``)
+    and normalised with the ideal and nadir points of all fronts together;
+    the hypervolume is measured in that space against one reference point,
+    1.1 in every coordinate (10 % beyond the worst value of all fronts). The
+    *hypervolume gap* of a run is ``(HV_ref - HV_run) / HV_ref`` where
+    ``HV_ref`` is the best hypervolume of the reference solver (the gradient
+    ε-constraint sweep, ``"ipopt"`` by default).
+
+``docs/reports.md`` defines every statistic in the same words.
+
+Examples
+--------
+>>> import numpy as np
+>>> hypervolume(np.array([[1.0, 3.0], [2.0, 2.0], [3.0, 1.0]]), np.array([4.0, 4.0]))
+6.0
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from pymoo.indicators.hv import HV
+
+from workbench.problems.base import Problem
+from workbench.result import STATUSES, Result
+
+RTOL = 1e-4  # relative distance to the best known value that counts as success
+REFERENCE_SOLVER = "ipopt"  # the gradient ε-constraint sweep whose front is the HV reference
+REFERENCE_MARGIN = 1.1  # HV reference point, in ideal/nadir-normalised coordinates
+
+
+# ------------------------------------------------------------ single objective
+def objective_value(problem: Problem, result: Result) -> float | None:
+    """The run's (first) objective value if the run is feasible, else None."""
+    if not result.ok or not problem.objectives:
+        return None
+    value = result.objectives.get(problem.objectives[0].name)
+    if value is None or not np.isfinite(value):
+        return None
+    return float(value)
+
+
+def best_known(problem: Problem, results: Sequence[Result]) -> float | None:
+    """Best feasible (first) objective over all runs, respecting the sense."""
+    values = [v for r in results if (v := objective_value(problem, r)) is not None]
+    if not values:
+        return None
+    return min(values) if problem.objectives[0].sense == "min" else max(values)
+
+
+def within(value: float, target: float, rtol: float = RTOL) -> bool:
+    """``|value - target| <= rtol * |target|`` (``<= rtol`` when the target is 0)."""
+    scale = abs(target) if target != 0 else 1.0
+    return abs(value - target) <= rtol * scale
+
+
+def evaluations_to_target(result: Result, target: float, sense: str,
+                          rtol: float = RTOL) -> float | None:
+    """First evaluation count at which the best-so-far value is within ``rtol`` of ``target``.
+
+    The best-so-far value is the running minimum (``sense="min"``) or maximum of
+    the history's values; None when the history never gets there.
+    """
+    h = np.asarray(result.history, dtype=float).reshape(-1, 2)
+    h = h[np.isfinite(h).all(axis=1)]
+    h = h[np.argsort(h[:, 0], kind="stable")]
+    best = (np.minimum if sense == "min" else np.maximum).accumulate(h[:, 1])
+    hits = [e for e, b in zip(h[:, 0], best) if within(b, target, rtol)]
+    return float(hits[0]) if hits else None
+
+
+# ---------------------------------------------------------- several objectives
+def front(problem: Problem, result: Result) -> np.ndarray:
+    """The run's Pareto front as ``(m, n_obj)`` raw objective values (finite rows only).
+
+    Empty (``(0, n_obj)``) for a run without a feasible front.
+    """
+    names = [o.name for o in problem.objectives]
+    if not result.ok:
+        return np.zeros((0, len(names)))
+    F = np.array([[p["objectives"][n] for n in names] for p in result.pareto],
+                 dtype=float).reshape(-1, len(names))
+    return F[np.isfinite(F).all(axis=1)]
+
+
+def hypervolume(points: np.ndarray, reference: np.ndarray) -> float:
+    """Exact hypervolume dominated by ``points`` (minimisation) up to ``reference``.
+
+    Points that do not strictly dominate the reference contribute nothing.
+    """
+    points = np.atleast_2d(np.asarray(points, dtype=float))
+    reference = np.asarray(reference, dtype=float)
+    inside = points[(points < reference).all(axis=1)] if points.size else points
+    if not len(inside):
+        return 0.0
+    return float(HV(ref_point=reference)(inside))
+
+
+def normalised_fronts(problem: Problem, results: Sequence[Result]) -> list[np.ndarray]:
+    """Each run's front in minimisation sense, scaled by the common ideal and nadir points.
+
+    After scaling the ideal point of all fronts is 0 and the nadir point 1 in
+    every coordinate (a coordinate with no spread is only shifted).
+    """
+    fronts = [front(problem, r) * problem.sign for r in results]
+    stacked = np.vstack([F for F in fronts if len(F)] or [np.zeros((0, problem.n_obj))])
+    if not len(stacked):
+        return fronts
+    ideal, nadir = stacked.min(axis=0), stacked.max(axis=0)
+    span = np.where(nadir > ideal, nadir - ideal, 1.0)
+    return [(F - ideal) / span for F in fronts]
+
+
+def run_hypervolumes(problem: Problem, results: Sequence[Result]) -> list[float | None]:
+    """Normalised hypervolume of each run's front (None for runs without a front)."""
+    reference = np.full(problem.n_obj, REFERENCE_MARGIN)
+    return [hypervolume(F, reference) if len(F) else None
+            for F in normalised_fronts(problem, results)]
+
+
+# -------------------------------------------------------------------- tables
+def run_table(problem: Problem, results: Sequence[Result], rtol: float = RTOL,
+              reference_solver: str = REFERENCE_SOLVER) -> list[dict[str, Any]]:
+    """One row per run with the statistics the comparison table aggregates.
+
+    Every row has ``solver``, ``seed``, ``status``, ``feasible``,
+    ``n_evaluations``, ``wall_time_s`` and ``message``. Single objective rows
+    add ``objective``, ``success`` and ``evaluations_to_target``; several
+    objective rows add ``hypervolume``, ``hv_gap`` and ``front_size``.
+    """
+    rows = [{"solver": r.solver, "seed": r.seed, "status": r.status,
+             "n_evaluations": r.n_evaluations, "wall_time_s": r.wall_time_s,
+             "message": r.message} for r in results]
+    if problem.n_obj > 1:
+        hvs = run_hypervolumes(problem, results)
+        ref = [hv for r, hv in zip(results, hvs) if r.solver == reference_solver and hv is not None]
+        hv_ref = max(ref) if ref else None
+        for row, r, hv in zip(rows, results, hvs):
+            gap = (hv_ref - hv) / hv_ref if hv is not None and hv_ref else None
+            row.update(feasible=hv is not None, hypervolume=hv, hv_gap=gap,
+                       front_size=len(front(problem, r)))
+        return rows
+    target = best_known(problem, results)
+    sense = problem.objectives[0].sense if problem.objectives else "min"
+    for row, r in zip(rows, results):
+        value = objective_value(problem, r)
+        success = value is not None and target is not None and within(value, target, rtol)
+        row.update(feasible=value is not None, objective=value, success=success,
+                   evaluations_to_target=evaluations_to_target(r, target, sense, rtol)
+                   if success else None)
+    return rows
+
+
+def _median(values: Sequence[float | None]) -> float | None:
+    kept = [v for v in values if v is not None]
+    return float(np.median(kept)) if kept else None
+
+
+def _spread(values: Sequence[float], sense: str) -> dict[str, float | None]:
+    """Best, median, IQR (75th - 25th percentile, linear interpolation) and worst."""
+    if not values:
+        return {"best": None, "median": None, "iqr": None, "worst": None}
+    q25, med, q75 = np.percentile(values, [25, 50, 75])
+    best, worst = (min(values), max(values)) if sense == "min" else (max(values), min(values))
+    return {"best": float(best), "median": float(med), "iqr": float(q75 - q25),
+            "worst": float(worst)}
+
+
+def comparison_table(problem: Problem, results: Sequence[Result], rtol: float = RTOL,
+                     reference_solver: str = REFERENCE_SOLVER) -> list[dict[str, Any]]:
+    """Per-solver statistics, solvers in order of first appearance.
+
+    Parameters
+    ----------
+    problem
+        The problem every result solved.
+    results
+        All runs (every solver × seeds), failed ones included.
+    rtol
+        Relative distance to the best known value that counts as success.
+    reference_solver
+        Solver (preset name) whose best front is the hypervolume reference.
+
+    Returns
+    -------
+    list of dict
+        Every row has ``solver``, ``n_runs``, ``n_feasible``, ``statuses``
+        (status to count, non-zero only), ``seeds`` and ``median_wall_time_s``.
+        Single objective rows add ``best``, ``median``, ``iqr``, ``worst`` (raw
+        objective over feasible runs), ``success_rate`` (successes / runs) and
+        ``median_evaluations_to_target`` (over successful runs). Several
+        objective rows add ``hv_best``, ``hv_median``, ``hv_iqr``, ``hv_worst``
+        and ``hv_gap_median`` (over runs with a front), ``hv_gap_best``.
+    """
+    rows = run_table(problem, results, rtol, reference_solver)
+    table = []
+    for solver in dict.fromkeys(r["solver"] for r in rows):
+        mine = [r for r in rows if r["solver"] == solver]
+        counts = {s: sum(r["status"] == s for r in mine) for s in STATUSES}
+        entry: dict[str, Any] = {
+            "solver": solver, "n_runs": len(mine), "n_feasible": sum(r["feasible"] for r in mine),
+            "statuses": {s: n for s, n in counts.items() if n},
+            "seeds": sorted(r["seed"] for r in mine),
+            "median_wall_time_s": _median([r["wall_time_s"] for r in mine]),
+        }
+        if problem.n_obj > 1:
+            hv = _spread([r["hypervolume"] for r in mine if r["hypervolume"] is not None], "max")
+            gaps = [r["hv_gap"] for r in mine if r["hv_gap"] is not None]
+            entry.update({f"hv_{k}": v for k, v in hv.items()},
+                         hv_gap_median=_median(gaps), hv_gap_best=min(gaps) if gaps else None)
+        else:
+            sense = problem.objectives[0].sense if problem.objectives else "min"
+            entry.update(_spread([r["objective"] for r in mine if r["feasible"]], sense),
+                         success_rate=sum(r["success"] for r in mine) / len(mine),
+                         median_evaluations_to_target=_median(
+                             [r["evaluations_to_target"] for r in mine]))
+        table.append(entry)
+    return table
