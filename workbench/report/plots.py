@@ -17,12 +17,16 @@ True
 from __future__ import annotations
 
 import io
+import math
 from collections.abc import Mapping, Sequence
 
 import matplotlib
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.ticker import Formatter
+
+from workbench.report.formatting import format_number
 
 MAX_POINTS = 400  # vertices per drawn line, after subsampling
 GRID_POINTS = 200  # evaluation-grid points for convergence curves
@@ -47,6 +51,26 @@ _SIZE = (6.4, 3.6)  # inches; scaled to the page width by CSS
 _styled = matplotlib.rc_context(_STYLE)  # decorator: the report style, no global state
 
 
+class _TickFormatter(Formatter):
+    """Tick labels written like the report's numbers (no mathtext).
+
+    On a log axis, minor ticks are labelled (at 2, 3 and 5 × 10ⁿ) only when
+    the axis spans less than about one decade, so it never goes unlabelled.
+    """
+
+    def __init__(self, minor: bool = False):
+        self.minor = minor
+
+    def __call__(self, x: float, pos: int | None = None) -> str:
+        if self.minor:
+            lo, hi = sorted(self.axis.get_view_interval())
+            if x <= 0 or lo <= 0 or hi / lo > 10 ** 1.2:
+                return ""
+            if round(x / 10 ** math.floor(math.log10(x) + 1e-9), 6) not in (2, 3, 5):
+                return ""
+        return format_number(x, 3)
+
+
 def _figure() -> tuple[Figure, Axes]:
     fig = Figure(figsize=_SIZE, layout="constrained")
     return fig, fig.add_subplot()
@@ -54,6 +78,11 @@ def _figure() -> tuple[Figure, Axes]:
 
 def _to_svg(fig: Figure) -> str:
     """Serialise ``fig`` to the text of its ``<svg>`` element."""
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            axis.set_major_formatter(_TickFormatter())
+            if axis.get_scale() == "log":
+                axis.set_minor_formatter(_TickFormatter(minor=True))
     buf = io.StringIO()
     fig.savefig(buf, format="svg", metadata={"Date": None})
     text = buf.getvalue()
@@ -135,6 +164,41 @@ def step_curve(history: Sequence[Sequence[float]], grid: np.ndarray, sense: str)
     return out
 
 
+def _last_evaluation(runs: Sequence[Sequence[Sequence[float]]]) -> float | None:
+    """The largest evaluation count with a finite value in any of ``runs``."""
+    return max((e for h in runs for e, v in h if np.isfinite(e) and np.isfinite(v)), default=None)
+
+
+def median_band(runs: Sequence[Sequence[Sequence[float]]], grid: np.ndarray,
+                sense: str) -> np.ndarray:
+    """25th percentile, median and 75th percentile of runs' best-so-far curves.
+
+    Parameters
+    ----------
+    runs
+        Run histories (``[[evaluations, value], ...]``), e.g. one per seed.
+    grid
+        Evaluation counts at which to read the curves (:func:`step_curve`).
+    sense
+        ``"min"`` or ``"max"``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(3, len(grid))``: the percentiles over the runs that have a value at
+        each grid point; NaN where none has, and beyond the last evaluation
+        any run recorded.
+    """
+    grid = np.asarray(grid, dtype=float)
+    band = np.full((3, grid.size), np.nan)
+    last = _last_evaluation(runs)
+    curves = np.array([step_curve(h, grid, sense) for h in runs]).reshape(-1, grid.size)
+    seen = np.isfinite(curves).any(axis=0) & (grid <= (last if last is not None else -np.inf))
+    if seen.any():
+        band[:, seen] = np.nanpercentile(curves[:, seen], [25, 50, 75], axis=0)
+    return band
+
+
 @_styled
 def convergence_svg(histories: Mapping[str, Sequence[Sequence[Sequence[float]]]], *,
                     sense: str = "min", ylabel: str = "best feasible objective",
@@ -142,9 +206,8 @@ def convergence_svg(histories: Mapping[str, Sequence[Sequence[Sequence[float]]]]
     """Median best-so-far vs evaluations per solver, with the IQR across seeds.
 
     Each run's step history is read on a common, log-spaced evaluation grid
-    (:func:`step_curve`); the median and the 25–75 % band are taken over the
-    runs that have a value at each grid point. A solver's curve ends at the
-    last evaluation any of its runs recorded.
+    (:func:`median_band`); a solver's curve ends, with a dot, at the last
+    evaluation any of its runs recorded.
 
     Parameters
     ----------
@@ -166,31 +229,28 @@ def convergence_svg(histories: Mapping[str, Sequence[Sequence[Sequence[float]]]]
         The ``<svg>`` element.
     """
     fig, ax = _figure()
-    ends = {s: max((e for h in runs for e, v in h if np.isfinite(e) and np.isfinite(v)),
-                   default=None) for s, runs in histories.items()}
-    evals = [e for runs in histories.values() for h in runs for e, v in h
-             if np.isfinite(e) and np.isfinite(v)]
-    if evals:
-        lo, hi = max(min(evals), 1.0), max(max(evals), 1.0)
-        grid = np.unique([*np.geomspace(lo, max(hi, lo * 1.0001), GRID_POINTS),
-                          *(e for e in ends.values() if e is not None)])
+    points = [(e, v) for runs in histories.values() for h in runs for e, v in h
+              if np.isfinite(e) and np.isfinite(v)]
+    if points:
+        ends = [e for runs in histories.values() if (e := _last_evaluation(runs)) is not None]
+        lo = max(min(e for e, _ in points), 1.0)
+        hi = max(max(ends), lo * 1.0001)
+        grid = np.unique([*np.geomspace(lo, hi, GRID_POINTS), *ends])
         colors = _colors(histories, colors)
         for solver, runs in histories.items():
-            curves = np.array([step_curve(h, grid, sense) for h in runs]).reshape(-1, grid.size)
-            seen = np.isfinite(curves).any(axis=0) & (grid <= (ends[solver] or 0.0))
+            q25, med, q75 = median_band(runs, grid, sense)
+            seen = np.isfinite(med)
             if not seen.any():
                 continue
-            g, c = grid[seen], curves[:, seen]
-            q25, med, q75 = np.nanpercentile(c, [25, 50, 75], axis=0)
             label = f"{solver} (median of {len(runs)})" if len(runs) > 1 else solver
-            ax.step(g, med, where="post", linewidth=1.5, label=label, color=colors[solver])
+            ax.step(grid[seen], med[seen], where="post", linewidth=1.5, label=label,
+                    color=colors[solver])
+            ax.plot(grid[seen][-1], med[seen][-1], "o", markersize=3.5, color=colors[solver])
             if len(runs) > 1:
-                ax.fill_between(g, q25, q75, step="post", alpha=0.2, color=colors[solver],
-                                linewidth=0)
+                ax.fill_between(grid[seen], q25[seen], q75[seen], step="post", alpha=0.2,
+                                color=colors[solver], linewidth=0)
         ax.set_xscale("log")
-        values = [v for runs in histories.values() for h in runs for _, v in h if np.isfinite(v)]
-        if target is not None:
-            values.append(target)
+        values = [v for _, v in points] + ([target] if target is not None else [])
         if min(values) > 0 and max(values) / min(values) > 20:
             ax.set_yscale("log")
     if target is not None:

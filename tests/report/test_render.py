@@ -1,0 +1,94 @@
+"""Report pages: self-contained, shared partials, failures rendered rather than raised."""
+
+from __future__ import annotations
+
+import re
+from dataclasses import replace
+from pathlib import Path
+
+from workbench.report import render_comparison, render_run
+from workbench.result import Result
+
+
+def section(html: str, name: str) -> str:
+    return re.search(rf'<section id="{name}">.*?</section>', html, re.S).group(0)
+
+
+def assert_self_contained(html: str) -> None:
+    assert "<script" not in html and "<link" not in html and "<img" not in html
+    assert not re.search(r"""(?:src|href)\s*=\s*["']?(?:https?:)?//""", html)
+    assert not re.search(r"url\(\s*['\"]?(?:https?:)?//", html)
+
+
+def test_run_and_comparison_share_the_problem_statement(single_problem, single_results, presets,
+                                                       tmp_path: Path):
+    run = render_run(single_problem, single_results[0], tmp_path / "run", presets["slsqp"])
+    cmp = render_comparison(single_problem, single_results, tmp_path / "cmp", presets)
+    assert run == tmp_path / "run" / "index.html" and cmp == tmp_path / "cmp" / "index.html"
+    run_html, cmp_html = run.read_text(), cmp.read_text()
+    for html in (run_html, cmp_html):
+        assert_self_contained(html)
+    assert section(run_html, "problem") == section(cmp_html, "problem")
+
+
+def test_run_report_content(single_problem, single_results, presets, tmp_path: Path):
+    html = render_run(single_problem, single_results[0], tmp_path, presets["slsqp"]).read_text()
+    problem = section(html, "problem")
+    assert "<h1>Toy bowl</h1>" in html
+    for expected in ("Eq. 0.1 (bowl), 0.2 (plane)", "minimise", "m²", "≤ 2.5",
+                     "<code>depth</code>", "height of the bowl&#39;s bottom"):
+        assert expected in problem, expected
+    solution = section(html, "solution")
+    assert '<td class="num">0.625</td>' in solution  # objective
+    assert '<td class="num">0.75</td>' in solution and '<td class="num">1.75</td>' in solution
+    assert '<span class="flag">active</span>' in solution  # a + b = 2.5 is the limit
+    assert '<td class="num">4.74</td>' in solution  # baseline objective (2-1)^2 + (0.2-2)^2 + 0.5
+    assert "kkt_residual" in solution and "3×10⁻¹⁰" in solution
+    footer = html[html.index('<footer id="provenance">'):]
+    assert single_problem.spec_sha256 in footer and presets["slsqp"].sha256 in footer
+    assert re.search(r"Generated \d{4}-\d\d-\d\d \d\d:\d\d:\d\d UTC by workbench \d", footer)
+    assert "ftol=1e-10" in footer
+
+
+def test_failed_run_renders_its_message(single_problem, single_results, tmp_path: Path):
+    failed = single_results[-1]
+    html = render_run(single_problem, failed, tmp_path).read_text()
+    assert "population collapsed at generation 7" in html
+    assert '<span class="badge failed">failed</span>' in html
+    assert "<svg" not in html  # no point to draw, no history
+
+
+def test_comparison_with_failures_and_no_runs(single_problem, single_results, presets,
+                                              tmp_path: Path):
+    failed = [r for r in single_results if r.status == "failed"]
+    html = render_comparison(single_problem, failed, tmp_path / "failed", presets).read_text()
+    assert "No run found a feasible point" in html and "population collapsed" in html
+    html = render_comparison(single_problem, [], tmp_path / "empty", presets).read_text()
+    assert "No runs to compare" in html and "No run found a feasible point" in html
+
+
+def test_comparison_tables(single_problem, single_results, presets, tmp_path: Path):
+    html = render_comparison(single_problem, single_results, tmp_path, presets).read_text()
+    table = section(html, "comparison")
+    assert "<details>" in table and "Every run (6)" in table
+    assert '<td class="num">100 %</td>' in table and '<td class="num">25 %</td>' in table
+    assert "Runs without a feasible result (1)" in table
+    footer = html[html.index('<footer id="provenance">'):]
+    assert "0, 1, 2, 3" in footer  # GA seeds
+    assert presets["ipopt"].sha256 not in footer  # only solvers that ran
+
+
+def test_multi_objective_reports(multi_problem, multi_results, presets, tmp_path: Path):
+    html = render_comparison(multi_problem, multi_results, tmp_path / "cmp", presets).read_text()
+    table = section(html, "comparison")
+    assert "HV gap" in table and "ipopt</strong> (gradient ε-constraint sweep)" in table
+    assert table.count("<svg") == 2  # convergence and Pareto fronts
+    assert "Pareto front (21 points)" in section(html, "solution")
+    run = render_run(multi_problem, multi_results[1], tmp_path / "run", presets["nsga2"])
+    assert "Pareto front (25 points)" in run.read_text()
+
+
+def test_runs_from_another_spec_are_flagged(single_problem, single_results, tmp_path: Path):
+    other: Result = replace(single_results[0], spec_sha256="cd" * 32, seed=9)
+    html = render_comparison(single_problem, [*single_results, other], tmp_path).read_text()
+    assert "Some runs were made from another spec" in html and "cd" * 32 in html

@@ -1,0 +1,159 @@
+"""Comparison statistics against values worked out by hand."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from workbench.problems.base import Family, Objective, Output, Parameter, Problem, Variable
+from workbench.report.statistics import (
+    best_known,
+    comparison_table,
+    evaluations_to_target,
+    hypervolume,
+    run_hypervolumes,
+    run_table,
+    within,
+)
+from workbench.result import Result
+
+
+class Unused(Family):
+    """Statistics read results only; the model is never evaluated."""
+
+    name = "unused"
+    description = "no model"
+    parameters = (Parameter("x", 0.0),)
+    outputs = (Output("f"), Output("g"))
+
+
+def problem(*senses: str) -> Problem:
+    names = ["f", "g"][:len(senses)]
+    return Problem("p", Unused(), {"x": 0.0}, [Variable("x", 0.0, 1.0)],
+                   [Objective(n, s) for n, s in zip(names, senses)])
+
+
+def run(solver: str, seed: int, f: float | None, history=(), wall=1.0, status="optimal") -> Result:
+    """A feasible run with objective ``f``, or a failed one when ``f`` is None."""
+    if f is None:
+        return Result("p", "", solver, "", seed, "failed", wall_time_s=wall, message="boom")
+    return Result("p", "", solver, "", seed, status, x={"x": 0.5}, objectives={"f": f},
+                  history=[list(h) for h in history], wall_time_s=wall, n_evaluations=100)
+
+
+def front_run(solver: str, seed: int, points) -> Result:
+    """A run whose Pareto front has raw objective values ``points`` (f, g)."""
+    pareto = [{"x": {"x": 0.0}, "objectives": {"f": float(a), "g": float(b)}} for a, b in points]
+    return Result("p", "", solver, "", seed, "optimal" if points else "failed", pareto=pareto)
+
+
+# ----------------------------------------------------------- single objective
+@pytest.fixture
+def results() -> list[Result]:
+    return [
+        run("A", 0, 1.0, [(10, 3.0), (50, 1.00009), (80, 1.0)], wall=1.0),
+        run("A", 1, 1.00005, [(10, 2.0), (100, 1.00005)], wall=2.0),
+        run("A", 2, 3.0, [(10, 3.0)], wall=3.0, status="budget"),
+        run("A", 3, 5.0, [(10, 5.0)], wall=4.0, status="feasible"),
+        run("A", 4, None, wall=10.0),
+        run("B", 0, 1.0002, [(5, 1.0002)], wall=0.5),
+        # best-so-far, not the last value: 1.0 at 7 evaluations stays the best
+        run("B", 1, 1.0, [(7, 1.0), (9, 1.5)], wall=0.7),
+    ]
+
+
+def test_best_known_respects_the_sense(results):
+    assert best_known(problem("min"), results) == 1.0
+    assert best_known(problem("max"), results) == 5.0
+    assert best_known(problem("min"), [run("A", 0, None)]) is None
+
+
+def test_within_is_relative():
+    assert within(1.00009, 1.0) and not within(1.00011, 1.0)
+    assert within(-1.00009, -1.0)
+    assert within(5e-5, 0.0) and not within(2e-4, 0.0)  # zero target: absolute 1e-4
+
+
+def test_evaluations_to_target_reads_the_best_so_far(results):
+    assert evaluations_to_target(results[0], 1.0, "min") == 50  # 1.00009 is within 1e-4
+    assert evaluations_to_target(results[1], 1.0, "min") == 100
+    assert evaluations_to_target(results[2], 1.0, "min") is None
+    assert evaluations_to_target(results[6], 1.0, "min") == 7
+
+
+def test_comparison_table_minimise(results):
+    a, b = comparison_table(problem("min"), results)
+    assert a["solver"] == "A" and b["solver"] == "B"
+    assert (a["n_runs"], a["n_feasible"]) == (5, 4)
+    assert a["statuses"] == {"optimal": 2, "feasible": 1, "failed": 1, "budget": 1}
+    assert a["seeds"] == [0, 1, 2, 3, 4]
+    # feasible values sorted: 1, 1.00005, 3, 5
+    assert a["best"] == 1.0 and a["worst"] == 5.0
+    assert a["median"] == pytest.approx((1.00005 + 3.0) / 2)
+    # linear percentiles: q25 at rank 0.75 -> 1 + 0.75 * 5e-5; q75 at rank 2.25 -> 3 + 0.25 * 2
+    assert a["iqr"] == pytest.approx(3.5 - 1.0000375)
+    assert a["success_rate"] == pytest.approx(2 / 5)  # 1.0 and 1.00005 of five runs
+    assert a["median_evaluations_to_target"] == pytest.approx(75.0)  # median of 50 and 100
+    assert a["median_wall_time_s"] == pytest.approx(3.0)  # failed runs' time counts too
+    assert b["success_rate"] == pytest.approx(0.5)  # 1.0002 is 2e-4 away
+    assert b["median_evaluations_to_target"] == 7
+    assert (b["best"], b["worst"]) == (1.0, 1.0002)
+
+
+def test_comparison_table_maximise(results):
+    a, b = comparison_table(problem("max"), results)
+    assert (a["best"], a["worst"]) == (5.0, 1.0)
+    assert a["success_rate"] == pytest.approx(1 / 5)
+    assert a["median_evaluations_to_target"] == 10  # the history's running max is 5 at once
+    assert b["success_rate"] == 0.0 and b["median_evaluations_to_target"] is None
+
+
+def test_all_failed_gives_empty_statistics():
+    (row,) = comparison_table(problem("min"), [run("A", 0, None), run("A", 1, None)])
+    assert row["n_feasible"] == 0 and row["success_rate"] == 0.0
+    assert row["best"] is row["median"] is row["iqr"] is row["worst"] is None
+    assert row["median_evaluations_to_target"] is None
+    assert comparison_table(problem("min"), []) == []
+
+
+# --------------------------------------------------------------- hypervolume
+def test_hypervolume_of_a_staircase():
+    # rectangles up to (4, 4): (4-1)(4-3) + (4-2)(3-2) + (4-3)(2-1) = 3 + 2 + 1
+    front = np.array([[1.0, 3.0], [2.0, 2.0], [3.0, 1.0]])
+    assert hypervolume(front, np.array([4.0, 4.0])) == pytest.approx(6.0)
+    # a dominated point and one beyond the reference add nothing
+    extra = np.vstack([front, [[3.0, 3.0], [5.0, 0.5]]])
+    assert hypervolume(extra, np.array([4.0, 4.0])) == pytest.approx(6.0)
+    assert hypervolume(np.array([[5.0, 5.0]]), np.array([4.0, 4.0])) == 0.0
+    assert hypervolume(np.array([[1.0, 1.0, 1.0]]), np.array([2.0, 3.0, 4.0])) == \
+        pytest.approx(6.0)
+
+
+def test_normalised_hypervolume_and_gap():
+    """f minimised, g maximised; raw values are scaled and shifted minimisation points.
+
+    In minimisation space, normalised by ideal (0, 0) and nadir (1, 1), the
+    reference front is (0, 1), (0.5, 0.5), (1, 0) and NSGA-II's (0.5, 0.5).
+    With the reference point (1.1, 1.1):
+    HV_ref = 0.5 * 0.1 + 0.5 * 0.6 + 0.1 * 1.1 = 0.46, HV = 0.6 * 0.6 = 0.36.
+    """
+    def raw(points):  # f = 10 m1 + 2, g = 3 - m2
+        return [(10 * m1 + 2, 3 - m2) for m1, m2 in points]
+
+    p = problem("min", "max")
+    results = [front_run("ipopt", 0, raw([(0, 1), (0.5, 0.5), (1, 0)])),
+               front_run("nsga2", 0, raw([(0.5, 0.5)])),
+               front_run("nsga2", 1, [])]
+    assert run_hypervolumes(p, results) == pytest.approx([0.46, 0.36, None])
+    rows = run_table(p, results)
+    assert rows[1]["hv_gap"] == pytest.approx((0.46 - 0.36) / 0.46)
+    assert rows[0]["hv_gap"] == 0.0 and rows[2]["hv_gap"] is None
+    assert [r["front_size"] for r in rows] == [3, 1, 0]
+    ipopt, nsga2 = comparison_table(p, results)
+    assert nsga2["n_runs"] == 2 and nsga2["n_feasible"] == 1
+    assert nsga2["hv_median"] == pytest.approx(0.36)
+    assert nsga2["hv_gap_median"] == pytest.approx(0.1 / 0.46)
+    assert ipopt["hv_best"] == pytest.approx(0.46)
+    # without a reference solver there is no gap
+    other = comparison_table(p, results, reference_solver="slsqp")
+    assert other[1]["hv_gap_median"] is None
