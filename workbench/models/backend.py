@@ -1,0 +1,435 @@
+"""The one place models dispatch between NumPy and CasADi.
+
+Every model in ``workbench.models`` is written once with the functions below
+and evaluated two ways: with NumPy arrays (vectorised over a population of
+candidates) and with CasADi ``SX``/``MX`` symbols (exact derivatives for
+gradient-based NLP solvers).
+
+Shape conventions
+-----------------
+Scalars
+    NumPy: a float or an array whose dimensions are *batch* dimensions, e.g.
+    ``(n,)`` for a population of ``n`` candidates (arguments broadcast
+    together). CasADi: a scalar symbol or expression.
+Matrices
+    NumPy: batch dimensions lead and the matrix is in the last two axes,
+    ``(..., rows, cols)``; a constant matrix is plain 2-D and broadcasts.
+    CasADi: an ordinary ``rows x cols`` matrix expression.
+Quadrature nodes
+    NumPy: nodes run along the last axis, ``(..., n_nodes)``. CasADi: a point
+    is a scalar and its nodes a column ``(n_nodes, 1)``.
+
+Linear algebra
+--------------
+:func:`lyap` solves ``A P + P Aᵀ + Q = 0``. With NumPy it is batched over the
+leading dimensions: small systems (``k <= 6``) by a direct solve of the
+Kronecker (vec) form reduced to the ``k(k+1)/2`` unknowns of a symmetric ``P``;
+larger ones by diagonalising ``A`` (batched eigendecomposition), with a
+residual check that re-solves ill-conditioned rows by the Kronecker form. With
+CasADi it is one linear solve of the Kronecker form, so derivatives are exact.
+
+:func:`lyap_cascade` solves the same equation for a block lower-triangular
+``A = [[A1, 0], [A21, A2]]`` whose second block ``A2`` is a *fixed* numeric
+matrix (a weighting filter driven by an output of a model whose parameters
+vary) and ``Q = blkdiag(Q1, 0)``. It returns the three blocks of ``P``
+by block substitution: a Lyapunov equation for ``A1``, a Sylvester equation
+solved in the precomputed eigenbasis of ``A2`` (one shifted ``k1 x k1`` solve
+per eigenvalue), and a Lyapunov equation for ``A2`` through its precomputed
+inverse operator. This is what makes the quarter car with the 8-state ISO
+2631-1 filter cost about as much as the 4-state car alone.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from functools import lru_cache
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+#: Largest order solved by the direct (symmetric Kronecker) form in NumPy.
+KRON_MAX_ORDER = 6
+#: Relative residual above which an eigendecomposition-based row is re-solved.
+RESIDUAL_TOL = 1e-9
+#: Largest eigenvector condition number of a fixed cascade block solved in its eigenbasis.
+FIXED_COND_MAX = 1e6
+
+_SYMBOLIC = (ca.SX, ca.MX)
+
+
+# --------------------------------------------------------------------- dispatch
+def is_symbolic(*xs: Any) -> bool:
+    """True if any argument is a CasADi ``SX`` or ``MX`` expression."""
+    return any(isinstance(x, _SYMBOLIC) for x in xs)
+
+
+def exp(x: Any) -> Any:
+    """Elementwise exponential."""
+    return ca.exp(x) if is_symbolic(x) else np.exp(x)
+
+
+def sqrt(x: Any) -> Any:
+    """Elementwise square root (NaN, not an error, for negative NumPy input)."""
+    return ca.sqrt(x) if is_symbolic(x) else np.sqrt(x)
+
+
+def sin(x: Any) -> Any:
+    """Elementwise sine."""
+    return ca.sin(x) if is_symbolic(x) else np.sin(x)
+
+
+def cos(x: Any) -> Any:
+    """Elementwise cosine."""
+    return ca.cos(x) if is_symbolic(x) else np.cos(x)
+
+
+def log(x: Any) -> Any:
+    """Elementwise natural logarithm."""
+    return ca.log(x) if is_symbolic(x) else np.log(x)
+
+
+def where(cond: Any, a: Any, b: Any) -> Any:
+    """``a`` where ``cond`` holds, else ``b`` (``casadi.if_else`` symbolically)."""
+    if is_symbolic(cond, a, b):
+        return ca.if_else(cond, a, b)
+    return np.where(cond, a, b)
+
+
+def maximum(a: Any, b: Any) -> Any:
+    """Elementwise maximum (``casadi.fmax`` symbolically)."""
+    return ca.fmax(a, b) if is_symbolic(a, b) else np.maximum(a, b)
+
+
+def minimum(a: Any, b: Any) -> Any:
+    """Elementwise minimum (``casadi.fmin`` symbolically)."""
+    return ca.fmin(a, b) if is_symbolic(a, b) else np.minimum(a, b)
+
+
+# ------------------------------------------------------------------- quadrature
+def gauss_legendre(n: int, a: float = -1.0, b: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """Fixed ``n``-point Gauss–Legendre nodes and weights on ``[a, b]``.
+
+    Exact for polynomials of degree ``2n - 1``. Returns 1-D arrays ``(nodes,
+    weights)``; evaluate the integrand at ``nodes`` (NumPy: along the last
+    axis; CasADi: as a column) and pass the values to :func:`integrate`.
+    """
+    x, w = np.polynomial.legendre.leggauss(n)
+    half = 0.5 * (b - a)
+    return a + half * (x + 1.0), half * w
+
+
+def integrate(f_nodes: Any, weights: np.ndarray) -> Any:
+    """Quadrature sum ``Σ w_i f(x_i)``.
+
+    NumPy: ``f_nodes`` has shape ``(..., n_nodes)`` and the result ``(...)``.
+    CasADi: ``f_nodes`` is a column ``(n_nodes, 1)`` and the result a scalar.
+    """
+    if is_symbolic(f_nodes):
+        return ca.dot(ca.DM(np.asarray(weights, dtype=float)), f_nodes)
+    return np.sum(np.asarray(f_nodes) * weights, axis=-1)
+
+
+def newton(residual: Callable[[Any], Any], derivative: Callable[[Any], Any], x0: Any,
+           iterations: int = 20) -> Any:
+    """Scalar Newton iteration with a fixed iteration count.
+
+    ``x <- x - r(x) / r'(x)`` ``iterations`` times, elementwise (NumPy: over a
+    batch; CasADi: unrolled, so the root expression has exact derivatives).
+    A zero derivative gives a zero step rather than a division error. No
+    convergence test: pick ``iterations`` for the worst case in the domain and
+    check the residual where it matters.
+    """
+    x = x0
+    for _ in range(iterations):
+        r, d = residual(x), derivative(x)
+        if is_symbolic(x, r, d):
+            x = x - ca.if_else(d == 0, 0, r / d)
+        else:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                x = x - np.where(d == 0, 0.0, r / np.where(d == 0, 1.0, d))
+    return x
+
+
+# --------------------------------------------------------------------- matrices
+def matrix(rows: Sequence[Sequence[Any]]) -> Any:
+    """A matrix from nested rows of scalars.
+
+    NumPy: the entries broadcast together to batch shape ``S`` and the result
+    has shape ``S + (rows, cols)``. CasADi: a ``rows x cols`` expression.
+    """
+    if any(is_symbolic(*row) for row in rows):
+        return ca.vertcat(*[ca.horzcat(*row) for row in rows])
+    entries = [np.asarray(v, dtype=float) for row in rows for v in row]
+    shape = np.broadcast_shapes(*(e.shape for e in entries))
+    flat = np.stack([np.broadcast_to(e, shape) for e in entries], axis=-1)
+    return flat.reshape(shape + (len(rows), len(rows[0])))
+
+
+def _dm(x: Any) -> Any:
+    return x if is_symbolic(x) else ca.DM(np.asarray(x, dtype=float))
+
+
+def mtimes(a: Any, b: Any) -> Any:
+    """Matrix product, batched over leading dimensions in NumPy."""
+    if is_symbolic(a, b):
+        return ca.mtimes(_dm(a), _dm(b))
+    return np.matmul(a, b)
+
+
+def transpose(m: Any) -> Any:
+    """Matrix transpose (the last two axes in NumPy)."""
+    return m.T if is_symbolic(m) else np.swapaxes(m, -1, -2)
+
+
+def entry(m: Any, i: int, j: int) -> Any:
+    """Entry ``(i, j)`` of a matrix: a scalar (NumPy: an array of the batch shape)."""
+    return m[i, j] if is_symbolic(m) else m[..., i, j]
+
+
+def block(m: Any, rows: slice, cols: slice) -> Any:
+    """Sub-matrix ``m[rows, cols]`` (of every batch element in NumPy)."""
+    return m[rows, cols] if is_symbolic(m) else m[..., rows, cols]
+
+
+# ------------------------------------------------------------------- Lyapunov
+def lyap(A: Any, Q: Any) -> Any:
+    """Solve the continuous Lyapunov equation ``A P + P Aᵀ + Q = 0``.
+
+    Parameters
+    ----------
+    A, Q
+        NumPy arrays of shape ``(..., k, k)`` (broadcast together; ``Q``
+        symmetric) or CasADi ``k x k`` expressions.
+
+    Returns
+    -------
+    P
+        Same kind and shape. For a stable ``A`` and ``Q = B W Bᵀ`` it is the
+        stationary covariance of ``ẋ = A x + B w`` with white ``w`` of
+        intensity ``W``. A batch row whose equation is singular (``A`` with
+        eigenvalues ``λ_i + λ_j = 0``) gives NaN, not an error.
+
+    Notes
+    -----
+    NumPy, ``k <= KRON_MAX_ORDER``: one batched direct solve of the Kronecker
+    form reduced to the ``k(k+1)/2`` upper-triangular unknowns. Larger ``k``:
+    ``A = V Λ V⁻¹`` (batched), ``P = V X Vᵀ`` with
+    ``X_ij = -(V⁻¹ Q V⁻ᵀ)_ij / (λ_i + λ_j)``; rows whose relative residual
+    exceeds ``RESIDUAL_TOL`` (near-defective ``A``) are re-solved by the
+    Kronecker form. CasADi: ``(I ⊗ A + A ⊗ I) vec P = -vec Q`` by one linear
+    solve, which CasADi differentiates exactly.
+    """
+    if is_symbolic(A, Q):
+        A, Q = _dm(A), _dm(Q)
+        k = A.shape[0]
+        eye = ca.DM.eye(k)
+        p = ca.solve(ca.kron(eye, A) + ca.kron(A, eye), -ca.vec(Q))
+        return ca.reshape(p, k, k)
+    A, Q = np.broadcast_arrays(np.asarray(A, dtype=float), np.asarray(Q, dtype=float))
+    if A.shape[-1] <= KRON_MAX_ORDER:
+        return _lyap_kron(A, Q)
+    return _lyap_eig(A, Q)
+
+
+@lru_cache(maxsize=16)
+def _sym_kron_operator(k: int) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
+    """Selection matrix ``S`` with ``M = A.reshape(k*k) @ S`` the reduced operator.
+
+    ``M`` (``m x m``, ``m = k(k+1)/2``) maps the upper-triangular entries of a
+    symmetric ``P`` to those of ``A P + P Aᵀ``.
+    """
+    iu = np.triu_indices(k)
+    m = len(iu[0])
+    index = np.empty((k, k), dtype=int)
+    index[iu] = np.arange(m)
+    index[iu[1], iu[0]] = np.arange(m)
+    S = np.zeros((k, k, m, m))
+    for r, (i, j) in enumerate(zip(*iu)):
+        for col in range(k):
+            S[i, col, r, index[col, j]] += 1.0  # (A P)_ij = Σ_l A_il P_lj
+            S[j, col, r, index[i, col]] += 1.0  # (P Aᵀ)_ij = Σ_l P_il A_jl
+    return S.reshape(k * k, m * m), iu
+
+
+def _solve_rows(M: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Batched ``M x = b`` (``b``: ``(..., m, r)``); a singular row gives NaN, not an error."""
+    try:
+        return np.linalg.solve(M, b)
+    except np.linalg.LinAlgError:
+        batch = np.broadcast_shapes(M.shape[:-2], b.shape[:-2])
+        Mb = np.broadcast_to(M, batch + M.shape[-2:])
+        bb = np.broadcast_to(b, batch + b.shape[-2:])
+        x = np.full(bb.shape, np.nan, dtype=np.result_type(M, b, float))
+        for idx in np.ndindex(batch):
+            try:
+                x[idx] = np.linalg.solve(Mb[idx], bb[idx])
+            except np.linalg.LinAlgError:
+                pass
+        return x
+
+
+def _lyap_kron(A: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    k = A.shape[-1]
+    S, iu = _sym_kron_operator(k)
+    m = len(iu[0])
+    # (..., 1, k²) @ (k², m²): one small product per row, not one large threaded GEMM
+    M = (A.reshape(A.shape[:-2] + (1, k * k)) @ S).reshape(A.shape[:-2] + (m, m))
+    p = _solve_rows(M, -Q[..., iu[0], iu[1], None])[..., 0]
+    P = np.empty(A.shape)
+    P[..., iu[0], iu[1]] = p
+    P[..., iu[1], iu[0]] = p
+    return P
+
+
+def _relative_residual(res: np.ndarray, *scale: np.ndarray) -> np.ndarray:
+    num = np.linalg.norm(res, axis=(-2, -1))
+    den = sum(np.linalg.norm(s, axis=(-2, -1)) for s in scale)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return num / den
+
+
+def _lyap_eig(A: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    try:
+        lam, V = np.linalg.eig(A)
+        W = np.linalg.inv(V)
+    except np.linalg.LinAlgError:  # a defective row somewhere: solve all directly
+        return _lyap_kron_full(A, Q)
+    X = -(W @ Q @ np.swapaxes(W, -1, -2)) / (lam[..., :, None] + lam[..., None, :])
+    P = (V @ X @ np.swapaxes(V, -1, -2)).real
+    AP = A @ P
+    rel = _relative_residual(AP + np.swapaxes(AP, -1, -2) + Q, 2 * AP, Q)
+    bad = ~(rel <= RESIDUAL_TOL)
+    if bad.any():
+        P[bad] = _lyap_kron_full(A[bad], Q[bad])
+    return P
+
+
+def _lyap_kron_full(A: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    """Full ``k² x k²`` Kronecker solve (the fallback for large ``k``)."""
+    k = A.shape[-1]
+    eye = np.eye(k)
+    M = np.einsum("ij,...kl->...ikjl", eye, A) + np.einsum("...ij,kl->...ikjl", A, eye)
+    M = M.reshape(A.shape[:-2] + (k * k, k * k))  # row-major vec: (A ⊗ I + I ⊗ A)
+    p = _solve_rows(M, -Q.reshape(Q.shape[:-2] + (k * k, 1)))[..., 0]
+    P = p.reshape(A.shape)
+    return 0.5 * (P + np.swapaxes(P, -1, -2))
+
+
+class _FixedBlock:
+    """Precomputed factorisations of the fixed block ``A2`` of :func:`lyap_cascade`."""
+
+    def __init__(self, A2: np.ndarray) -> None:
+        k = A2.shape[0]
+        lam, V = np.linalg.eig(A2)
+        W = np.linalg.inv(V)
+        self.A2 = A2
+        # the shifted solves are backward stable; the only other error source is V itself
+        self.diagonal = bool(np.linalg.cond(V) <= FIXED_COND_MAX)
+        # A real A2 has real eigenvalues and conjugate pairs: keep one of each pair
+        # (Im λ >= 0); the Sylvester solution X = V Y = Re(Σ_rep weight · v_i y_i).
+        rep = np.flatnonzero(lam.imag >= 0)
+        self.lam_rep = lam[rep]
+        self.W_rep = W[rep]
+        self.V_rep = V[:, rep] * np.where(lam[rep].imag > 0, 2.0, 1.0)
+        # Lyapunov operator of A2 on the upper triangles of symmetric matrices, inverted
+        iu = np.triu_indices(k)
+        eye = np.eye(k)
+        L = np.kron(eye, A2) + np.kron(A2, eye)  # vec (A2 P + P A2ᵀ), either vec order
+        duplicate = np.zeros((k * k, len(iu[0])))
+        for col, (i, j) in enumerate(zip(*iu)):
+            duplicate[i * k + j, col] = duplicate[j * k + i, col] = 1.0
+        rows = iu[0] * k + iu[1]
+        self.iu = iu
+        self.Linv_sym = np.linalg.inv(L[rows] @ duplicate)
+        self.Linv_dm = ca.DM(np.linalg.inv(L))
+
+
+@lru_cache(maxsize=8)
+def _fixed_block(key: bytes, k: int) -> _FixedBlock:
+    return _FixedBlock(np.frombuffer(key).reshape(k, k).copy())
+
+
+def lyap_cascade(A1: Any, A21: Any, A2: np.ndarray, Q1: Any) -> tuple[Any, Any, Any]:
+    """Solve ``A P + P Aᵀ + Q = 0`` for a cascade with a fixed second block.
+
+    ``A = [[A1, 0], [A21, A2]]``, ``Q = [[Q1, 0], [0, 0]]``: the states of the
+    first block (the model, e.g. a quarter car) are driven by white noise and
+    feed the second (a fixed filter, e.g. ISO 2631-1 Wk) through ``A21``.
+
+    Parameters
+    ----------
+    A1, Q1
+        ``(..., k1, k1)`` NumPy arrays or CasADi expressions.
+    A21
+        ``(..., k2, k1)``, e.g. ``B_filter @ C_model``.
+    A2
+        Fixed numeric ``(k2, k2)`` matrix; its eigendecomposition and the
+        inverse of its Lyapunov operator are computed once and cached.
+
+    Returns
+    -------
+    P11, P21, P22
+        Blocks of ``P = [[P11, P21ᵀ], [P21, P22]]``.
+
+    Notes
+    -----
+    Block substitution of the Lyapunov equation:
+
+    1. ``A1 P11 + P11 A1ᵀ + Q1 = 0`` (:func:`lyap`);
+    2. ``A2 P21 + P21 A1ᵀ + A21 P11 = 0`` (Sylvester). NumPy: with
+       ``A2 = V Λ V⁻¹`` and ``Y = V⁻¹ P21`` each row is
+       ``(λ_i I + A1) y_iᵀ = -(V⁻¹ A21 P11)_iᵀ`` — one batched ``k1 x k1``
+       complex solve (backward stable, LAPACK) per eigenvalue of ``A2`` with
+       ``Im λ >= 0`` (conjugate rows are conjugate). The eigenvector
+       condition number of ``A2`` is checked once; above ``FIXED_COND_MAX``
+       the Kronecker form is used instead. CasADi: the Kronecker form.
+    3. ``A2 P22 + P22 A2ᵀ + (A21 P21ᵀ + P21 A21ᵀ) = 0`` through the cached
+       inverse of ``I ⊗ A2 + A2 ⊗ I`` restricted to symmetric matrices.
+
+    The NumPy path uses only products of small matrices per batch row: one
+    large matrix product would start OpenBLAS threads, which on a busy
+    machine cost more than the whole solve.
+    """
+    A2 = np.ascontiguousarray(A2, dtype=float)
+    k1, k2 = (A1.shape[-1] if not is_symbolic(A1) else A1.shape[0]), A2.shape[0]
+    fixed = _fixed_block(A2.tobytes(), k2)
+    if is_symbolic(A1, A21, Q1):
+        A1, A21, Q1 = _dm(A1), _dm(A21), _dm(Q1)
+        P11 = lyap(A1, Q1)
+        op = ca.kron(ca.DM.eye(k1), ca.DM(A2)) + ca.kron(A1, ca.DM.eye(k2))
+        P21 = ca.reshape(ca.solve(op, -ca.vec(ca.mtimes(A21, P11))), k2, k1)
+        R22 = ca.mtimes(A21, P21.T)
+        P22 = ca.reshape(-ca.mtimes(fixed.Linv_dm, ca.vec(R22 + R22.T)), k2, k2)
+        return P11, P21, P22
+    A1, Q1 = np.broadcast_arrays(np.asarray(A1, dtype=float), np.asarray(Q1, dtype=float))
+    A21 = np.asarray(A21, dtype=float)
+    P11 = lyap(A1, Q1)
+    P21 = _sylvester_fixed(fixed, A1, A21 @ P11)
+    R22 = A21 @ np.swapaxes(P21, -1, -2)
+    r = R22[..., fixed.iu[0], fixed.iu[1]] + R22[..., fixed.iu[1], fixed.iu[0]]
+    # (..., 1, m) @ (m, m): one small product per row, not one large threaded GEMM
+    p = -(r[..., None, :] @ fixed.Linv_sym.T)[..., 0, :]
+    P22 = np.empty(R22.shape)
+    P22[..., fixed.iu[0], fixed.iu[1]] = p
+    P22[..., fixed.iu[1], fixed.iu[0]] = p
+    return P11, P21, P22
+
+
+def _sylvester_fixed(fixed: _FixedBlock, A1: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """``A2 X + X A1ᵀ + R = 0`` for batched ``A1``, ``R`` and the fixed ``A2``."""
+    if not fixed.diagonal:
+        return _sylvester_kron(fixed.A2, A1, R)
+    k1 = A1.shape[-1]
+    shifted = A1[..., None, :, :] + fixed.lam_rep[:, None, None] * np.eye(k1)
+    y = _solve_rows(shifted, -(fixed.W_rep @ R)[..., None])[..., 0]
+    return (fixed.V_rep @ y).real
+
+
+def _sylvester_kron(A2: np.ndarray, A1: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """Kronecker solve of ``A2 X + X A1ᵀ + R = 0`` (row-major vec), batched."""
+    k2, k1 = A2.shape[0], A1.shape[-1]
+    M = np.kron(A2, np.eye(k1)) + np.einsum("ij,...kl->...ikjl", np.eye(k2), A1).reshape(
+        A1.shape[:-2] + (k2 * k1, k2 * k1))
+    x = _solve_rows(M, -R.reshape(R.shape[:-2] + (k2 * k1, 1)))[..., 0]
+    return x.reshape(R.shape)
