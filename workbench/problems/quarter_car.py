@@ -40,6 +40,7 @@ class QuarterCarRide(Family):
         Output("tyre_load_ratio", "", "RMS dynamic tyre load / static wheel load"),
         Output("body_frequency", "Hz", "body-bounce natural frequency, Eq. 3.90"),
         Output("wheel_frequency", "Hz", "wheel-hop natural frequency, Eq. 3.90"),
+        Output("static_deflection", "m", "static spring deflection under the sprung weight"),
     )
 
     def model(self, values: Mapping[str, Any]) -> dict[str, Any]:
@@ -55,6 +56,7 @@ class QuarterCarRide(Family):
             "tyre_load_ratio": rms["tyre_load_rms"] / static,
             "body_frequency": w1 / (2 * np.pi),
             "wheel_frequency": w2 / (2 * np.pi),
+            "static_deflection": ms * GRAVITY / ks,
         }
 
     def domain(self, values: Mapping[str, Any], n: int) -> tuple[np.ndarray, list[str | None]]:
