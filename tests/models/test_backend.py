@@ -1,0 +1,153 @@
+"""Backend: batched Lyapunov solves against SciPy, quadrature, Newton, dispatch."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+import scipy.linalg
+
+from workbench.models import backend as bk
+from workbench.models import iso2631
+
+
+def _stable(rng: np.random.Generator, n: int, k: int) -> np.ndarray:
+    """Random stable matrices: spectral abscissa shifted to -0.5."""
+    A = rng.standard_normal((n, k, k))
+    shift = np.max(np.linalg.eigvals(A).real, axis=-1) + 0.5
+    return A - shift[:, None, None] * np.eye(k)
+
+
+def _psd(rng: np.random.Generator, n: int, k: int) -> np.ndarray:
+    B = rng.standard_normal((n, k, 2))
+    return B @ np.swapaxes(B, -1, -2)
+
+
+@pytest.mark.parametrize("k", [1, 4, 6, 8, 12])  # Kronecker path up to 6, eigenbasis above
+def test_batched_lyap_matches_scipy_per_row(k):
+    rng = np.random.default_rng(k)
+    A, Q = _stable(rng, 40, k), _psd(rng, 40, k)
+    P = bk.lyap(A, Q)
+    assert P.shape == (40, k, k)
+    for i in range(40):
+        ref = scipy.linalg.solve_continuous_lyapunov(A[i], -Q[i])
+        np.testing.assert_allclose(P[i], ref, rtol=1e-9, atol=1e-11 * np.abs(ref).max())
+
+
+def test_eigenbasis_lyap_falls_back_on_defective_rows():
+    rng = np.random.default_rng(3)
+    A, Q = _stable(rng, 5, 8), _psd(rng, 5, 8)
+    jordan = -np.eye(8) + np.diag(np.ones(7), 1)  # one eigenvalue -1 of multiplicity 8
+    A[2] = jordan
+    P = bk.lyap(A, Q)
+    for i in range(5):
+        ref = scipy.linalg.solve_continuous_lyapunov(A[i], -Q[i])
+        np.testing.assert_allclose(P[i], ref, rtol=1e-8, atol=1e-10 * np.abs(ref).max())
+
+
+def test_lyap_broadcasts_a_fixed_Q_and_a_singular_row_is_nan_not_an_error():
+    A = np.array([[[-1.0, 0.0], [0.0, -2.0]], [[0.0, 1.0], [-1.0, 0.0]]])  # 2nd: undamped
+    P = bk.lyap(A, np.eye(2))
+    np.testing.assert_allclose(P[0], np.diag([0.5, 0.25]))
+    assert np.all(np.isnan(P[1]))
+
+
+def test_lyap_cascade_matches_the_assembled_lyapunov_equation():
+    rng = np.random.default_rng(7)
+    n = 30
+    A1, Q1 = _stable(rng, n, 4), _psd(rng, n, 4)
+    A2 = np.asarray(iso2631.wk_state_space()[0])
+    A21 = rng.standard_normal((n, 8, 4)) * 50
+    P11, P21, P22 = bk.lyap_cascade(A1, A21, A2, Q1)
+    for i in range(n):
+        A = np.block([[A1[i], np.zeros((4, 8))], [A21[i], A2]])
+        Q = np.zeros((12, 12))
+        Q[:4, :4] = Q1[i]
+        ref = scipy.linalg.solve_continuous_lyapunov(A, -Q)
+        scale = np.abs(ref).max()
+        np.testing.assert_allclose(P11[i], ref[:4, :4], rtol=1e-9, atol=1e-11 * scale)
+        np.testing.assert_allclose(P21[i], ref[4:, :4], rtol=1e-8, atol=1e-11 * scale)
+        np.testing.assert_allclose(P22[i], ref[4:, 4:], rtol=1e-8, atol=1e-11 * scale)
+
+
+def test_lyap_cascade_with_a_defective_fixed_block_uses_the_kronecker_form():
+    rng = np.random.default_rng(8)
+    A1, Q1 = _stable(rng, 6, 3), _psd(rng, 6, 3)
+    A2 = np.array([[-2.0, 1.0], [0.0, -2.0]])  # Jordan block: no eigenbasis
+    A21 = rng.standard_normal((6, 2, 3))
+    P11, P21, P22 = bk.lyap_cascade(A1, A21, A2, Q1)
+    for i in range(6):
+        A = np.block([[A1[i], np.zeros((3, 2))], [A21[i], A2]])
+        Q = np.zeros((5, 5))
+        Q[:3, :3] = Q1[i]
+        ref = scipy.linalg.solve_continuous_lyapunov(A, -Q)
+        np.testing.assert_allclose(np.block([[P11[i], P21[i].T], [P21[i], P22[i]]]), ref,
+                                   rtol=1e-9, atol=1e-12 * np.abs(ref).max())
+
+
+@pytest.mark.parametrize("sym", [ca.SX, ca.MX])
+def test_casadi_lyap_and_cascade_equal_numpy(sym):
+    rng = np.random.default_rng(11)
+    A1, Q1 = _stable(rng, 1, 4)[0], _psd(rng, 1, 4)[0]
+    A2 = np.asarray(iso2631.wk_state_space()[0])
+    A21 = rng.standard_normal((8, 4))
+    a = sym.sym("a")  # a symbol entering A1 linearly, evaluated at 0
+    A1s = ca.DM(A1) + a * ca.DM(np.eye(4)) * 0.0
+    fn = ca.Function("f", [a], [bk.lyap(A1s, Q1), *bk.lyap_cascade(A1s, A21, A2, Q1)])
+    P, P11, P21, P22 = (np.asarray(v) for v in fn(0.0))
+    np.testing.assert_allclose(P, bk.lyap(A1, Q1), rtol=1e-10, atol=1e-14)
+    for got, ref in zip((P11, P21, P22), bk.lyap_cascade(A1, A21, A2, Q1)):
+        np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-12 * np.abs(ref).max())
+
+
+def test_gauss_legendre_is_exact_to_degree_2n_minus_1_in_both_backends():
+    x, w = bk.gauss_legendre(5, 0.0, 2.0)
+    poly = lambda t: 3 * t**9 - t**4 + 2  # noqa: E731  ∫0^2 = 3*2^10/10 - 2^5/5 + 4
+    exact = 3 * 2**10 / 10 - 2**5 / 5 + 4
+    batch = np.stack([poly(x), 2 * poly(x)])  # (2 points, 5 nodes)
+    np.testing.assert_allclose(bk.integrate(batch, w), [exact, 2 * exact], rtol=1e-13)
+    s = ca.SX.sym("s")
+    col = ca.vertcat(*[s * poly(xi) for xi in x])  # a point is a scalar, its nodes a column
+    val = ca.Function("f", [s], [bk.integrate(col, w)])(1.5)
+    assert float(val) == pytest.approx(1.5 * exact, rel=1e-13)
+
+
+def test_newton_fixed_iterations_numpy_batch_and_exact_casadi_derivative():
+    a = np.array([2.0, 9.0, 1e4])
+    root = bk.newton(lambda x: x**2 - a, lambda x: 2 * x, np.ones(3), iterations=30)
+    np.testing.assert_allclose(root, np.sqrt(a), rtol=1e-14)
+    s = ca.MX.sym("a")
+    r = bk.newton(lambda x: x**2 - s, lambda x: 2 * x, 1.0, iterations=30)
+    f = ca.Function("f", [s], [r, ca.jacobian(r, s)])
+    val, der = (float(v) for v in f(9.0))
+    assert val == pytest.approx(3.0, rel=1e-14) and der == pytest.approx(1 / 6, rel=1e-12)
+    flat = bk.newton(lambda x: x * 0 + 1.0, lambda x: x * 0, np.array([5.0]), iterations=3)
+    assert flat[0] == 5.0  # zero derivative: zero step, no error
+
+
+def test_elementwise_dispatch_gives_the_same_numbers():
+    x = np.array([0.3, 1.7])
+    s = ca.SX.sym("s")
+    pairs = [(bk.exp, np.exp), (bk.sqrt, np.sqrt), (bk.sin, np.sin), (bk.cos, np.cos),
+             (bk.log, np.log)]
+    for ours, ref in pairs:
+        np.testing.assert_allclose(ours(x), ref(x))
+        f = ca.Function("f", [s], [ours(s)])
+        assert float(f(1.7)) == pytest.approx(ref(1.7), rel=1e-15)
+    g = ca.Function("g", [s], [bk.where(s > 1, bk.maximum(s, 3.0), bk.minimum(s, -1.0))])
+    np.testing.assert_allclose([float(g(v)) for v in x], np.where(x > 1, 3.0, -1.0))
+    assert bk.is_symbolic(1.0, s) and not bk.is_symbolic(1.0, x)
+
+
+def test_matrix_broadcasts_batch_dimensions_and_block_entry_follow():
+    k = np.array([1.0, 2.0, 3.0])
+    M = bk.matrix([[k, 0.0], [1.0, -k]])
+    assert M.shape == (3, 2, 2)
+    np.testing.assert_allclose(bk.entry(M, 1, 1), -k)
+    np.testing.assert_allclose(bk.block(M, slice(0, 1), slice(None))[:, 0, 0], k)
+    np.testing.assert_allclose(bk.mtimes(M, bk.transpose(M))[:, 0, 0], k**2)
+    s = ca.SX.sym("s")
+    Ms = bk.matrix([[s, 0.0], [1.0, -s]])
+    assert Ms.shape == (2, 2)
+    prod = ca.Function("p", [s], [bk.entry(bk.mtimes(Ms, bk.transpose(Ms)), 0, 0)])
+    assert float(prod(2.0)) == 4.0

@@ -1,0 +1,79 @@
+"""Quarter car, Eq. 3.85-3.91: natural frequencies, mode shapes, matrices, state space."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from workbench.models import quarter_car as qc
+
+
+@pytest.fixture
+def population():
+    rng = np.random.default_rng(0)
+    n = 50
+    return (rng.uniform(200, 600, n), rng.uniform(30, 80, n), rng.uniform(5e3, 1e5, n),
+            rng.uniform(1e5, 4e5, n))
+
+
+def test_natural_frequencies_are_the_undamped_state_matrix_eigenvalues(population):
+    ms, mu, ks, kt = population
+    w1, w2 = qc.natural_frequencies(ms, mu, ks, kt)
+    A = qc.state_space(ms, mu, ks, 0.0, kt)[0]
+    omega = np.sort(np.abs(np.linalg.eigvals(A).imag), axis=-1)[:, ::2]  # ±jω pairs
+    np.testing.assert_allclose(np.column_stack([w1, w2]), omega, rtol=1e-10)
+    assert np.all(w1 < w2)
+
+
+def test_natural_frequencies_by_hand_for_the_book_quarter_car():
+    # m1 = 50, m2 = 400, k1 = 200 kN/m, k2 = 20 kN/m: b = 4450 s^-2, k1 k2/(m1 m2) = 2e5 s^-4
+    w1, w2 = qc.natural_frequencies(400.0, 50.0, 20000.0, 200000.0)
+    root = np.sqrt(4450.0**2 / 4 - 2e5)
+    assert w1 == pytest.approx(np.sqrt(2225.0 - root), rel=1e-13)
+    assert w2 == pytest.approx(np.sqrt(2225.0 + root), rel=1e-13)
+    assert w1 / (2 * np.pi) == pytest.approx(1.07246, abs=1e-5)  # body bounce near 1 Hz
+    assert w2 / (2 * np.pi) == pytest.approx(10.56265, abs=1e-5)  # wheel hop near 10 Hz
+
+
+def test_mode_shapes_are_the_eigenvectors_of_K_and_M(population):
+    ms, mu, ks, kt = population
+    u1, u2 = qc.mode_shapes(ms, mu, ks, kt)
+    K, M = qc.stiffness_matrix(ks, kt), qc.mass_matrix(ms, mu)
+    lam, vec = np.linalg.eig(np.linalg.solve(M, K))
+    order = np.argsort(lam, axis=-1)
+    vec = np.take_along_axis(vec, order[:, None, :], axis=-1)
+    ratio = vec[:, 0, :] / vec[:, 1, :]  # y1/y2 of each mode (coordinates y1, y2)
+    np.testing.assert_allclose(np.column_stack([u1, u2]), ratio, rtol=1e-9)
+    # both forms of Eq. 3.91 (corrected) agree: (k2 - m2 w^2)/k2 = k2/(k1 + k2 - m1 w^2)
+    w1, w2 = qc.natural_frequencies(ms, mu, ks, kt)
+    np.testing.assert_allclose(u1, (ks - ms * w1**2) / ks, rtol=1e-8)
+    assert np.all((u1 > 0) & (u1 < 1) & (u2 < -1))
+
+
+def test_damping_matrix_is_symmetric_positive_semidefinite_and_matches_eq_3_85():
+    C = qc.damping_matrix(1500.0)
+    np.testing.assert_array_equal(C, C.T)
+    assert np.all(np.linalg.eigvalsh(C) >= -1e-12)
+    # C ẏ of Eq. 3.88 equals the damper forces of Eq. 3.85 for any (ẏ1, ẏ2)
+    v1, v2 = 0.3, -0.7
+    np.testing.assert_allclose(C @ [v1, v2], [-1500.0 * (v2 - v1), 1500.0 * (v2 - v1)])
+
+
+def test_state_space_reproduces_the_second_order_form_of_eq_3_88():
+    ms, mu, ks, cs, kt = 400.0, 50.0, 20000.0, 1500.0, 200000.0
+    A, B, C, D = qc.state_space(ms, mu, ks, cs, kt)
+    M, Cd, K = qc.mass_matrix(ms, mu), qc.damping_matrix(cs), qc.stiffness_matrix(ks, kt)
+    for f in (0.5, 1.1, 4.0, 10.5, 30.0):
+        w = 2 * np.pi * f
+        y = np.linalg.solve(K - w**2 * M + 1j * w * Cd, [kt, 0.0])  # per unit road displacement
+        H = (C @ np.linalg.solve(1j * w * np.eye(4) - A, B))[:, 0] * 1j * w + D[:, 0]
+        np.testing.assert_allclose(H, [-w**2 * y[1], y[1] - y[0], kt * (1 - y[0])], rtol=1e-10)
+
+
+def test_symbolic_and_numeric_forms_agree():
+    ks = ca.SX.sym("ks")
+    f = ca.Function("f", [ks], [ca.vertcat(*qc.natural_frequencies(400.0, 50.0, ks, 2e5),
+                                           *qc.mode_shapes(400.0, 50.0, ks, 2e5))])
+    ref = [*qc.natural_frequencies(400.0, 50.0, 3e4, 2e5), *qc.mode_shapes(400.0, 50.0, 3e4, 2e5)]
+    np.testing.assert_allclose(np.asarray(f(3e4)).ravel(), ref, rtol=1e-11)
