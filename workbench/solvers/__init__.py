@@ -11,17 +11,29 @@ import time
 from workbench import __version__
 from workbench.problems.base import Problem
 from workbench.result import Result
-from workbench.solvers.base import ALGORITHMS, SolverPreset, make_result, register
+from workbench.solvers.base import (
+    ALGORITHMS,
+    OPTIONS,
+    Option,
+    SolverPreset,
+    make_result,
+    register,
+    resolve_options,
+)
 
-__all__ = ["ALGORITHMS", "SolverPreset", "make_result", "register", "solve"]
+__all__ = ["ALGORITHMS", "OPTIONS", "Option", "SolverPreset", "make_result", "register",
+           "resolve_options", "solve"]
 
 
 def solve(problem: Problem, preset: SolverPreset, seed: int) -> Result:
     """Run ``preset`` on ``problem`` with ``seed``; same seed, same result.
 
     A run that raises (a numerical failure inside a solver) becomes a
-    ``failed`` Result carrying the reason, so a comparison goes on.
+    ``failed`` Result carrying the reason, so a comparison goes on. A bad
+    preset (unknown algorithm or option, a value out of range) raises
+    ``ValueError`` before anything runs.
     """
+    resolve_options(preset)
     adapter, _, multi = ALGORITHMS[preset.algorithm]
     t0 = time.perf_counter()
     if problem.n_obj > 1 and not multi:
@@ -35,3 +47,7 @@ def solve(problem: Problem, preset: SolverPreset, seed: int) -> Result:
                         message=f"{type(exc).__name__}: {exc}", workbench_version=__version__)
     result.wall_time_s = time.perf_counter() - t0
     return result
+
+
+# The adapters register themselves on import; keep these last (they import the names above).
+from workbench.solvers import nlp, pymoo_solvers  # noqa: E402, F401

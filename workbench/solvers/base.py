@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -36,18 +36,85 @@ class SolverPreset:
         return self if budget is None else replace(self, budget=int(budget))
 
 
+@dataclass(frozen=True)
+class Option:
+    """One option an algorithm accepts: its default, meaning and allowed values.
+
+    A value must have the default's type (an int is accepted where the default
+    is a float), lie in ``choices`` when those are given and be ``>= minimum``
+    (and ``<= maximum``) when those are given.
+    """
+
+    default: Any
+    description: str
+    choices: tuple[Any, ...] = ()
+    minimum: float | None = None
+    maximum: float | None = None
+
+    def check(self, algorithm: str, name: str, value: Any) -> None:
+        """Raise ``ValueError`` naming the algorithm and option if ``value`` is not allowed."""
+        kind = type(self.default)
+        ok_type = isinstance(value, kind) and not (isinstance(value, bool) and kind is not bool)
+        if kind is float and isinstance(value, int) and not isinstance(value, bool):
+            ok_type = True
+        where = f"{algorithm} option {name!r}"
+        if not ok_type:
+            raise ValueError(f"{where} must be {kind.__name__}, got {value!r}")
+        if self.choices and value not in self.choices:
+            raise ValueError(f"{where} = {value!r} is not allowed; allowed: "
+                             + ", ".join(repr(c) for c in self.choices))
+        if self.minimum is not None and value < self.minimum:
+            raise ValueError(f"{where} = {value!r} must be >= {self.minimum:g}")
+        if self.maximum is not None and value > self.maximum:
+            raise ValueError(f"{where} = {value!r} must be <= {self.maximum:g}")
+
+
 Adapter = Callable[[Problem, SolverPreset, int], Result]
 ALGORITHMS: dict[str, tuple[Adapter, str, bool]] = {}  # name -> (adapter, description, multi-objective)
+OPTIONS: dict[str, dict[str, Option]] = {}  # name -> the options the algorithm accepts
 
 
-def register(name: str, description: str, multi_objective: bool = False) -> Callable[[Adapter], Adapter]:
-    """Decorator: make an adapter available as ``algorithm = name`` in presets."""
+def register(name: str, description: str, multi_objective: bool = False,
+             options: Mapping[str, Option] | None = None) -> Callable[[Adapter], Adapter]:
+    """Decorator: make an adapter available as ``algorithm = name`` in presets.
+
+    ``options`` lists what ``preset.options`` may hold; :func:`resolve_options`
+    checks presets against it.
+    """
 
     def wrap(fn: Adapter) -> Adapter:
         ALGORITHMS[name] = (fn, description, multi_objective)
+        OPTIONS[name] = dict(options or {})
         return fn
 
     return wrap
+
+
+def resolve_options(preset: SolverPreset) -> dict[str, Any]:
+    """The preset's options checked and completed with defaults.
+
+    Raises ``ValueError`` for an unknown algorithm, an unknown option (naming the
+    allowed ones), a value of the wrong type or range, a budget below 1, or a
+    budget smaller than the option ``pop_size`` (the first population alone
+    would exceed it).
+    """
+    if preset.algorithm not in ALGORITHMS:
+        raise ValueError(f"unknown algorithm {preset.algorithm!r}; registered: "
+                         + ", ".join(sorted(ALGORITHMS)))
+    allowed = OPTIONS[preset.algorithm]
+    for name, value in preset.options.items():
+        if name not in allowed:
+            raise ValueError(f"unknown option {name!r} for {preset.algorithm}; allowed: "
+                             + (", ".join(sorted(allowed)) or "none"))
+        allowed[name].check(preset.algorithm, name, value)
+    options = {name: opt.default for name, opt in allowed.items()} | dict(preset.options)
+    if isinstance(preset.budget, bool) or not isinstance(preset.budget, int) or preset.budget < 1:
+        raise ValueError(f"solver {preset.name!r}: budget must be an integer >= 1, "
+                         f"got {preset.budget!r}")
+    if "pop_size" in options and preset.budget < options["pop_size"]:
+        raise ValueError(f"solver {preset.name!r}: budget {preset.budget} is smaller than "
+                         f"pop_size {options['pop_size']} (the first population alone)")
+    return options
 
 
 def make_result(problem: Problem, preset: SolverPreset, seed: int, *, x: Any, status: str,

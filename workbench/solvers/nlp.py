@@ -1,0 +1,402 @@
+"""Gradient NLP solvers, multi-start: CasADi/IPOPT and SciPy SLSQP.
+
+Both run a local solver from seeded starting points (:func:`start_points`)
+through one loop (:func:`multistart`) until the starts or the evaluation
+budget run out, and keep the best final point: the feasible one with the
+lowest ``sign * objective``, else the least infeasible one. Variables are
+handed to the local solvers in box units ``u = (x - lower) / (upper - lower)``
+so that variables of different units are equally well scaled.
+
+How evaluations are counted
+    IPOPT: its objective-function calls (CasADi's ``n_call_nlp_f``); gradient,
+    constraint and Hessian calls at those points are not counted. IPOPT caps
+    iterations, not calls, so each start gets ``max_iter = remaining - 1`` and
+    its line-search backtracks can take the last start a few calls past the
+    budget. SLSQP: the number of distinct points at which the model is
+    evaluated (objective and constraints share one evaluation; exact
+    derivatives at an evaluated point are free, finite differences cost
+    ``n_var`` more); the count never exceeds the budget.
+
+Several objectives (IPOPT only): an ε-constraint sweep. The anchors minimise
+each objective alone (multi-start); then objective 1 is minimised subject to
+``objective_j <= ε_j`` (in minimisation sense) for every other objective over a
+grid of ``points`` values per objective between its anchor minimum and its
+worst anchor value, each warm-started from the previous grid point and falling
+back to the seeded starts until one converges. The feasible non-dominated
+solutions are the front.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.optimize import minimize
+
+from workbench.problems.base import Constraint, Problem
+from workbench.result import Result
+from workbench.solvers.base import Option, SolverPreset, make_result, register, resolve_options
+from workbench.solvers.certificate import ipopt_report, kkt, symbolic_or_reason
+from workbench.solvers.history import Recorder, nondominated, violation
+
+FRONT_TOL = 1e-8  # front points closer than this (relative to the front's extent) are one point
+
+START_OPTIONS = {
+    "starts": Option(8, "number of local solves, each from a seeded starting point", minimum=1),
+    "sampling": Option("lhs", "how starting points are drawn within the bounds: Latin "
+                              "hypercube ('lhs') or independent uniform ('uniform')",
+                       choices=("lhs", "uniform")),
+}
+
+
+@dataclass
+class LocalRun:
+    """What one local solve returned."""
+
+    u: np.ndarray  # final point, box units
+    n_eval: int
+    converged: bool
+    out_of_budget: bool  # stopped by the iteration or evaluation limit
+    message: str
+    report: dict[str, Any] = field(default_factory=dict)  # solver's own certificate entries
+
+
+LocalSolver = Callable[[np.ndarray, int], LocalRun]  # (start in box units, budget left) -> run
+
+
+def start_points(n_var: int, starts: int, sampling: str, seed: int) -> np.ndarray:
+    """``(starts, n_var)`` starting points in box units from ``default_rng(seed)``."""
+    rng = np.random.default_rng(seed)
+    if sampling == "uniform":
+        return rng.random((starts, n_var))
+    strata = np.column_stack([rng.permutation(starts) for _ in range(n_var)])
+    return (strata + rng.random((starts, n_var))) / starts
+
+
+def to_x(problem: Problem, u: np.ndarray) -> np.ndarray:
+    """Box units to SI values."""
+    return problem.lower + (problem.upper - problem.lower) * np.clip(u, 0.0, 1.0)
+
+
+def multistart(problem: Problem, starts: np.ndarray, local: LocalSolver, budget: int,
+               recorder: Recorder, first_success: bool = False) -> LocalRun | None:
+    """Run ``local`` from each start while ``recorder.n_eval < budget``; the best run.
+
+    Each final point is evaluated once more with ``problem.evaluate`` (not
+    counted: the local solver evaluated it already) so that every solver's
+    point is judged by the same feasibility rule, and fed to ``recorder``
+    (one history entry per start). With ``first_success`` the loop stops at
+    the first start that converges to a feasible point.
+    """
+    best = None
+    for u0 in starts:
+        remaining = budget - recorder.n_eval
+        if remaining <= 0:
+            break
+        run = local(u0, remaining)
+        x = to_x(problem, run.u)
+        ev = problem.evaluate(x[None, :])
+        cv = violation(ev)
+        if recorder.observe(x[None, :], ev.F, cv, n_eval=run.n_eval) or best is None:
+            best = run
+        if first_success and run.converged and cv[0] <= 0.0:
+            break
+    return best
+
+
+def _status(recorder: Recorder, best: LocalRun | None) -> str:
+    if best is None or not recorder.feasible:
+        return "infeasible"
+    if best.converged:
+        return "optimal"
+    return "budget" if best.out_of_budget else "feasible"
+
+
+def _single(problem: Problem, preset: SolverPreset, seed: int, local: LocalSolver,
+            options: dict[str, Any], note: str = "") -> Result:
+    """Multi-start on a single-objective problem, finished with a KKT certificate."""
+    recorder = Recorder(problem)
+    starts = start_points(problem.n_var, options["starts"], options["sampling"], seed)
+    best = multistart(problem, starts, local, preset.budget, recorder)
+    x = recorder.best_x
+    certificate = {**kkt(problem, x), **best.report} if best is not None else {}
+    message = "; ".join(m for m in (best.message if best else "", note) if m)
+    return make_result(problem, preset, seed, x=x, status=_status(recorder, best),
+                       n_evaluations=recorder.n_eval, history=recorder.history(),
+                       certificate=certificate, message=message)
+
+
+# -------------------------------------------------------------------- IPOPT
+def ipopt_local(problem: Problem, tol: float, max_iter: int) -> LocalSolver:
+    """An IPOPT local solver for the single-objective ``problem`` (exact derivatives)."""
+    import casadi as ca
+
+    sym, reason = symbolic_or_reason(problem)
+    if sym is None:
+        raise ValueError(f"IPOPT needs exact derivatives: {reason}")
+    ineq, eq = problem.constraint_rows()
+    u = ca.MX.sym("u", problem.n_var)
+    fgh = ca.Function("fgh", [sym.x], [problem.sign[0] * sym.f[0], sym.g, sym.h])
+    f, g, h = fgh(ca.DM(problem.lower) + ca.DM(problem.upper - problem.lower) * u)
+    nlp = {"x": u, "f": f, "g": ca.vertcat(g, h)}
+    lbg = np.r_[np.full(len(ineq), -np.inf), np.zeros(len(eq))]
+    solvers: dict[int, Any] = {}
+
+    def local(u0: np.ndarray, remaining: int) -> LocalRun:
+        cap = int(min(max_iter, max(remaining - 1, 0)))
+        if cap not in solvers:
+            solvers[cap] = ca.nlpsol("ipopt", "ipopt", nlp, {
+                "print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
+                "ipopt.tol": tol, "ipopt.max_iter": cap, "ipopt.bound_relax_factor": 0.0})
+        solver = solvers[cap]
+        sol = solver(x0=u0, lbx=0.0, ubx=1.0, lbg=lbg, ubg=0.0)
+        stats = solver.stats()
+        uu = np.clip(np.array(sol["x"], dtype=float).ravel(), 0.0, 1.0)
+        status = str(stats["return_status"])
+        report = ipopt_report(stats, uu, np.array(sol["lam_x"]), np.array(sol["g"]),
+                              np.array(sol["lam_g"]), len(ineq))
+        return LocalRun(uu, int(stats["n_call_nlp_f"]),
+                        converged=status in ("Solve_Succeeded", "Solved_To_Acceptable_Level"),
+                        out_of_budget=status == "Maximum_Iterations_Exceeded",
+                        message=f"IPOPT: {status}", report={"ipopt": report})
+
+    return local
+
+
+def epsilon_problem(problem: Problem, eps: np.ndarray) -> Problem:
+    """Minimise objective 1 subject to ``sign_j * objective_j <= eps_j`` for j >= 2."""
+    extra = [Constraint(o.name, upper=float(e), unit=o.unit) if o.sign > 0
+             else Constraint(o.name, lower=float(-e), unit=o.unit)
+             for o, e in zip(problem.objectives[1:], eps)]
+    return problem.with_objectives([problem.objectives[0]], extra)
+
+
+def _sweep(problem: Problem, preset: SolverPreset, seed: int, options: dict[str, Any]) -> Result:
+    """ε-constraint sweep of a problem with two or more objectives (see module docstring)."""
+    total = Recorder(problem)
+    starts = start_points(problem.n_var, options["starts"], options["sampling"], seed)
+    found: list[tuple[np.ndarray, Problem, bool]] = []  # feasible (x, subproblem, converged)
+
+    def solve_sub(sub: Problem, first: np.ndarray, first_success: bool) -> tuple[Any, Any]:
+        """Multi-start on one subproblem; its best run and point (None if infeasible)."""
+        rec = Recorder(sub)
+        local = ipopt_local(sub, options["tol"], options["max_iter"])
+        best = multistart(sub, first, local, preset.budget - total.n_eval, rec, first_success)
+        x = rec.best_x
+        if x is None:
+            return best, None
+        ev = problem.evaluate(x[None, :])
+        total.observe(x[None, :], ev.F, violation(ev), n_eval=rec.n_eval, mark=False)
+        if rec.feasible:
+            found.append((x, sub, bool(best.converged)))
+        X = np.array([p[0] for p in found]).reshape(-1, problem.n_var)
+        total.front(problem.evaluate(X).F)
+        return best, x if rec.feasible else None
+
+    anchors = [solve_sub(problem.with_objectives([o]), starts, False)[1]
+               for o in problem.objectives]
+    complete = all(a is not None for a in anchors)
+    if complete:
+        payoff = problem.evaluate(np.array(anchors)).F * problem.sign
+        # both ends of each ε range are degenerate subproblems; the anchors stand for them
+        grids = [np.linspace(payoff[:, j].max(), payoff[j, j], options["points"])[1:-1]
+                 for j in range(1, problem.n_obj)]
+        warm = (anchors[0] - problem.lower) / (problem.upper - problem.lower)
+        for eps in itertools.product(*grids):
+            if total.n_eval >= preset.budget:
+                complete = False
+                break
+            best, x = solve_sub(epsilon_problem(problem, np.array(eps)),
+                                np.vstack([warm, starts]), True)
+            if x is not None and best.converged:
+                warm = best.u
+    return _front_result(problem, preset, seed, total, found, complete)
+
+
+def _front_result(problem: Problem, preset: SolverPreset, seed: int, total: Recorder,
+                  found: list[tuple[np.ndarray, Problem, bool]], complete: bool) -> Result:
+    """The sweep's Result: the non-dominated feasible solutions, each with its KKT residual."""
+    if not found:
+        return make_result(problem, preset, seed, x=total.least_infeasible_x, status="infeasible",
+                           n_evaluations=total.n_eval, history=total.history(),
+                           message="no feasible point found")
+    X = np.array([p[0] for p in found])
+    F = problem.evaluate(X).F * problem.sign
+    keep = nondominated(F, tol=FRONT_TOL * np.ptp(F, axis=0))
+    order = keep[np.argsort(problem.evaluate(X[keep]).F[:, 0])]  # make_result's order
+    residuals = [kkt(found[i][1], found[i][0]).get("kkt_residual") for i in order]
+    if complete:
+        status = "optimal" if all(found[i][2] for i in keep) else "feasible"
+    else:
+        status = "budget" if total.n_eval >= preset.budget else "feasible"
+    finite = [r for r in residuals if r is not None]
+    return make_result(problem, preset, seed, x=None, status=status, n_evaluations=total.n_eval,
+                       history=total.history(), pareto_X=X[keep],
+                       certificate={"kkt_residual": max(finite) if finite else None,
+                                    "kkt_residuals": residuals},
+                       message=f"ε-constraint sweep: {len(keep)} front points from "
+                               f"{len(found)} feasible solves")
+
+
+@register("casadi.ipopt", "CasADi + IPOPT interior point, exact derivatives, multi-start; "
+          "ε-constraint sweep for several objectives", multi_objective=True,
+          options={**START_OPTIONS,
+                   "tol": Option(1e-10, "IPOPT convergence tolerance (scaled NLP error)",
+                                 minimum=0.0),
+                   "max_iter": Option(3000, "IPOPT iteration limit per local solve", minimum=0),
+                   "points": Option(21, "ε values per secondary objective in the sweep "
+                                        "(several objectives only)", minimum=2)})
+def ipopt(problem: Problem, preset: SolverPreset, seed: int) -> Result:
+    """IPOPT from seeded starts; an ε-constraint front for two or more objectives."""
+    options = resolve_options(preset)
+    if problem.n_obj > 1:
+        return _sweep(problem, preset, seed, options)
+    return _single(problem, preset, seed, ipopt_local(problem, options["tol"], options["max_iter"]),
+                   options)
+
+
+# -------------------------------------------------------------------- SLSQP
+class OutOfBudget(Exception):
+    """The next evaluation would exceed the local solve's budget."""
+
+
+class OutsideDomain(Exception):
+    """The model is not finite (outside its domain) at a point the solver asked for."""
+
+
+class PointOracle:
+    """``sign * objective``, ``g``, ``h`` and their Jacobians at ``u`` (box units).
+
+    Exact derivatives come from the CasADi form when ``exact`` is asked for and
+    the family has one; otherwise forward differences, all ``n_var`` perturbed
+    points in one vectorised ``problem.evaluate`` call. The last point's values
+    and Jacobians are cached; each new point costs one evaluation (finite
+    differences ``n_var`` more) and raises :class:`OutOfBudget` past the budget.
+    """
+
+    STEP = 1.49e-8  # forward-difference step in box units (≈ sqrt of machine epsilon)
+
+    def __init__(self, problem: Problem, exact: bool) -> None:
+        import casadi as ca
+
+        self.problem = problem
+        self.width = problem.upper - problem.lower
+        self.note = ""
+        self._values = self._jacobians = None
+        sym, reason = symbolic_or_reason(problem) if exact else (None, "")
+        if sym is not None:
+            u = ca.MX.sym("u", problem.n_var)
+            fgh = ca.Function("fgh", [sym.x], [problem.sign[0] * sym.f[0], sym.g, sym.h])
+            f, g, h = fgh(ca.DM(problem.lower) + ca.DM(self.width) * u)
+            self._values = ca.Function("values", [u], [f, g, h])
+            self._jacobians = ca.Function("jacobians", [u], [ca.gradient(f, u), ca.jacobian(g, u),
+                                                             ca.jacobian(h, u)])
+        elif exact:
+            self.note = f"finite differences: {reason}"
+        self.reset(0)
+
+    def reset(self, budget: int) -> None:
+        """Start a new local solve with ``budget`` evaluations."""
+        self.budget, self.n_eval = budget, 0
+        self._vkey: bytes | None = None
+        self._jkey: bytes | None = None
+
+    def _charge(self, n: int) -> None:
+        if self.n_eval + n > self.budget:
+            raise OutOfBudget
+        self.n_eval += n
+
+    def _numpy(self, U: np.ndarray) -> np.ndarray:
+        """Rows ``[f, g..., h...]`` at points ``U`` with the NumPy model."""
+        ev = self.problem.evaluate(to_x(self.problem, U))
+        if (ev.domain > 0).any():
+            raise OutsideDomain(next(r for r in ev.reasons if r) or "outside the model's domain")
+        return np.column_stack([ev.F[:, :1] * self.problem.sign[0], ev.G, ev.H])
+
+    def values(self, u: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+        """Objective, inequality rows and equality rows at ``u``."""
+        key = u.tobytes()
+        if key != self._vkey:
+            self._charge(1)
+            if self._values is not None:
+                row = np.concatenate([np.array(v, dtype=float).ravel() for v in self._values(u)])
+            else:
+                row = self._numpy(u[None, :])[0]
+            if not np.isfinite(row).all():
+                raise OutsideDomain("model output is not finite")
+            self._vkey, self._v = key, self._split(row)
+        return self._v
+
+    def jacobians(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Gradient of the objective and Jacobians of the rows at ``u``."""
+        key = u.tobytes()
+        if key != self._jkey:
+            if self._jacobians is not None:
+                if key != self._vkey:
+                    self._charge(1)
+                n = len(u)
+                J = np.vstack([np.array(v, dtype=float).reshape(-1, n) for v in self._jacobians(u)])
+            else:
+                f, g, h = self.values(u)
+                step = np.where(u + self.STEP <= 1.0, self.STEP, -self.STEP)
+                self._charge(len(u))
+                rows = self._numpy(u[None, :] + np.diag(step))
+                J = ((rows - np.r_[f, g, h]) / step[:, None]).T
+            if not np.isfinite(J).all():
+                raise OutsideDomain("derivatives are not finite")
+            self._jkey, self._j = key, self._split(J)
+        return self._j
+
+    def _split(self, a: np.ndarray) -> tuple[Any, np.ndarray, np.ndarray]:
+        ng = len(self.problem.constraint_rows()[0])
+        return a[0], a[1:1 + ng], a[1 + ng:]
+
+
+def slsqp_local(problem: Problem, oracle: PointOracle, ftol: float, maxiter: int) -> LocalSolver:
+    """A SciPy SLSQP local solver over ``oracle`` (bounds 0..1 in box units)."""
+    ineq, eq = problem.constraint_rows()
+    constraints = []
+    if ineq:
+        constraints.append({"type": "ineq", "fun": lambda u: -oracle.values(u)[1],
+                            "jac": lambda u: -oracle.jacobians(u)[1]})
+    if eq:
+        constraints.append({"type": "eq", "fun": lambda u: oracle.values(u)[2],
+                            "jac": lambda u: oracle.jacobians(u)[2]})
+
+    def local(u0: np.ndarray, remaining: int) -> LocalRun:
+        oracle.reset(remaining)
+        last = [np.array(u0, dtype=float)]
+        try:
+            res = minimize(lambda u: oracle.values(u)[0], last[0],
+                           jac=lambda u: oracle.jacobians(u)[0], method="SLSQP",
+                           bounds=[(0.0, 1.0)] * problem.n_var, constraints=constraints,
+                           callback=lambda uk: last.__setitem__(0, np.array(uk)),
+                           options={"ftol": ftol, "maxiter": maxiter})
+        except OutOfBudget:
+            return LocalRun(last[0], oracle.n_eval, False, True, "SLSQP: evaluation budget used")
+        except OutsideDomain as exc:
+            return LocalRun(last[0], oracle.n_eval, False, False, f"SLSQP stopped: {exc}")
+        return LocalRun(np.clip(res.x, 0.0, 1.0), oracle.n_eval, bool(res.success),
+                        res.status == 9, f"SLSQP: {res.message}")
+
+    return local
+
+
+@register("scipy.slsqp", "SciPy SLSQP (sequential least squares QP), multi-start; exact "
+          "gradients from CasADi when available",
+          options={**START_OPTIONS,
+                   "ftol": Option(1e-10, "SLSQP precision goal on the objective", minimum=0.0),
+                   "maxiter": Option(200, "SLSQP iteration limit per local solve", minimum=1),
+                   "derivatives": Option("auto", "'auto': exact CasADi gradients when the "
+                                                 "family has a CasADi form, else finite "
+                                                 "differences; 'finite-differences': always FD",
+                                         choices=("auto", "finite-differences"))})
+def slsqp(problem: Problem, preset: SolverPreset, seed: int) -> Result:
+    """SLSQP from seeded starts, exact or finite-difference gradients."""
+    options = resolve_options(preset)
+    oracle = PointOracle(problem, exact=options["derivatives"] == "auto")
+    local = slsqp_local(problem, oracle, options["ftol"], options["maxiter"])
+    return _single(problem, preset, seed, local, options, note=oracle.note)
