@@ -41,6 +41,7 @@ inverse operator. This is what makes the quarter car with the 8-state ISO
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from functools import lru_cache
 from typing import Any
@@ -52,6 +53,10 @@ import numpy as np
 KRON_MAX_ORDER = 6
 #: Relative residual above which an eigendecomposition-based row is re-solved.
 RESIDUAL_TOL = 1e-9
+#: Relative residual above which a 4 x 4 block-elimination row is re-solved by LAPACK.
+SOLVE4_TOL = 1e-12
+#: Smallest batch for which the elementwise 4 x 4 solve beats one LAPACK call per row.
+SOLVE4_MIN_BATCH = 32
 #: Largest eigenvector condition number of a fixed cascade block solved in its eigenbasis.
 FIXED_COND_MAX = 1e6
 
@@ -61,7 +66,10 @@ _SYMBOLIC = (ca.SX, ca.MX)
 # --------------------------------------------------------------------- dispatch
 def is_symbolic(*xs: Any) -> bool:
     """True if any argument is a CasADi ``SX`` or ``MX`` expression."""
-    return any(isinstance(x, _SYMBOLIC) for x in xs)
+    for x in xs:
+        if isinstance(x, _SYMBOLIC):
+            return True
+    return False
 
 
 def exp(x: Any) -> Any:
@@ -158,12 +166,18 @@ def matrix(rows: Sequence[Sequence[Any]]) -> Any:
     NumPy: the entries broadcast together to batch shape ``S`` and the result
     has shape ``S + (rows, cols)``. CasADi: a ``rows x cols`` expression.
     """
-    if any(is_symbolic(*row) for row in rows):
+    flat = [v for row in rows for v in row]
+    if is_symbolic(*flat):
         return ca.vertcat(*[ca.horzcat(*row) for row in rows])
-    entries = [np.asarray(v, dtype=float) for row in rows for v in row]
-    shape = np.broadcast_shapes(*(e.shape for e in entries))
-    flat = np.stack([np.broadcast_to(e, shape) for e in entries], axis=-1)
-    return flat.reshape(shape + (len(rows), len(rows[0])))
+    shapes = {v.shape for v in flat if isinstance(v, np.ndarray) and v.ndim}
+    if not shapes:  # all scalars: one plain matrix
+        return np.array(rows, dtype=float)
+    shape = shapes.pop() if len(shapes) == 1 else np.broadcast_shapes(*shapes)
+    out = np.empty(shape + (len(rows), len(rows[0])))
+    for i, row in enumerate(rows):
+        for j, v in enumerate(row):
+            out[..., i, j] = v
+    return out
 
 
 def _dm(x: Any) -> Any:
@@ -226,34 +240,72 @@ def lyap(A: Any, Q: Any) -> Any:
         eye = ca.DM.eye(k)
         p = ca.solve(ca.kron(eye, A) + ca.kron(A, eye), -ca.vec(Q))
         return ca.reshape(p, k, k)
-    A, Q = np.broadcast_arrays(np.asarray(A, dtype=float), np.asarray(Q, dtype=float))
+    A, Q = _broadcast(A, Q)
     if A.shape[-1] <= KRON_MAX_ORDER:
         return _lyap_kron(A, Q)
     return _lyap_eig(A, Q)
 
 
-@lru_cache(maxsize=16)
-def _sym_kron_operator(k: int) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
-    """Selection matrix ``S`` with ``M = A.reshape(k*k) @ S`` the reduced operator.
+def _broadcast(A: Any, Q: Any) -> tuple[np.ndarray, np.ndarray]:
+    A, Q = np.asarray(A, dtype=float), np.asarray(Q, dtype=float)
+    return (A, Q) if A.shape == Q.shape else tuple(np.broadcast_arrays(A, Q))
 
-    ``M`` (``m x m``, ``m = k(k+1)/2``) maps the upper-triangular entries of a
-    symmetric ``P`` to those of ``A P + P Aᵀ``.
+
+@lru_cache(maxsize=16)
+def _sym_index(k: int) -> tuple[np.ndarray, np.ndarray]:
+    """Pack/unpack indices of symmetric ``k x k`` matrices.
+
+    ``X.reshape(..., k*k)[..., upper]`` packs the ``m = k(k+1)/2`` upper-triangular
+    entries; ``p[..., full].reshape(..., k, k)`` unpacks them.
     """
     iu = np.triu_indices(k)
-    m = len(iu[0])
     index = np.empty((k, k), dtype=int)
-    index[iu] = np.arange(m)
-    index[iu[1], iu[0]] = np.arange(m)
+    index[iu] = np.arange(len(iu[0]))
+    index[iu[1], iu[0]] = np.arange(len(iu[0]))
+    return iu[0] * k + iu[1], index.ravel()
+
+
+@lru_cache(maxsize=16)
+def _sym_kron_operator(k: int) -> np.ndarray:
+    """Selection matrix ``S`` with ``M = A.reshape(k*k) @ S`` the reduced operator.
+
+    ``M`` (``m x m``, ``m = k(k+1)/2``, flattened) maps the packed upper
+    triangle of a symmetric ``P`` to that of ``A P + P Aᵀ``.
+    """
+    upper, full = _sym_index(k)
+    m = len(upper)
+    index = full.reshape(k, k)
     S = np.zeros((k, k, m, m))
-    for r, (i, j) in enumerate(zip(*iu)):
+    for r, flat in enumerate(upper):
+        i, j = divmod(int(flat), k)
         for col in range(k):
             S[i, col, r, index[col, j]] += 1.0  # (A P)_ij = Σ_l A_il P_lj
             S[j, col, r, index[i, col]] += 1.0  # (P Aᵀ)_ij = Σ_l P_il A_jl
-    return S.reshape(k * k, m * m), iu
+    return S.reshape(k * k, m * m)
 
 
 def _solve_rows(M: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Batched ``M x = b`` (``b``: ``(..., m, r)``); a singular row gives NaN, not an error."""
+    """Batched ``M x = b`` (``b``: ``(..., m, r)``); a singular row gives NaN, not an error.
+
+    Batches of at least ``SOLVE4_MIN_BATCH`` 4 x 4 systems (the quarter car's
+    size) take :func:`_solve4`; rows it cannot solve accurately, and every
+    other case, go to LAPACK (``numpy.linalg.solve``).
+    """
+    batch = M.shape[:-2] if M.shape[:-2] == b.shape[:-2] else \
+        np.broadcast_shapes(M.shape[:-2], b.shape[:-2])
+    if M.shape[-1] == 4 and math.prod(batch) >= SOLVE4_MIN_BATCH:
+        M, b = np.broadcast_to(M, batch + M.shape[-2:]), np.broadcast_to(b, batch + b.shape[-2:])
+        with np.errstate(all="ignore"):
+            x = _solve4(M, b)
+            res = _maxabs(M @ x - b)
+            bad = ~(res <= SOLVE4_TOL * (_maxabs(M) * _maxabs(x) + _maxabs(b)))
+        if bad.any():
+            x[bad] = _solve_lapack(M[bad], b[bad])
+        return x
+    return _solve_lapack(M, b)
+
+
+def _solve_lapack(M: np.ndarray, b: np.ndarray) -> np.ndarray:
     try:
         return np.linalg.solve(M, b)
     except np.linalg.LinAlgError:
@@ -269,17 +321,48 @@ def _solve_rows(M: np.ndarray, b: np.ndarray) -> np.ndarray:
         return x
 
 
+def _maxabs(z: np.ndarray) -> np.ndarray:
+    """Largest real or imaginary part magnitude of each matrix (within √2 of max |z|)."""
+    if np.iscomplexobj(z):
+        z = z.view(float)
+    return np.abs(z).max(axis=(-2, -1))
+
+
+def _inv2(a: Any, b: Any, c: Any, d: Any) -> tuple[Any, Any, Any, Any]:
+    det = a * d - b * c
+    return d / det, -b / det, -c / det, a / det
+
+
+def _solve4(M: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Batched 4 x 4 solve by 2 x 2 block elimination, elementwise over the batch.
+
+    ``M = [[P, Q], [R, S]]``: ``Σ = S - R P⁻¹ Q``, ``x2 = Σ⁻¹ (b2 - R P⁻¹ b1)``,
+    ``x1 = P⁻¹ (b1 - Q x2)`` with closed-form 2 x 2 inverses. No pivoting: the
+    caller checks the residual. Several times faster than one LAPACK call per
+    row for small matrices.
+    """
+    m = np.moveaxis(M, (-2, -1), (0, 1))[..., None]  # m[i, j]: batch + (1,)
+    v = np.moveaxis(b, -2, 0)                         # v[i]: batch + (r,)
+    p00, p01, p10, p11 = _inv2(m[0, 0], m[0, 1], m[1, 0], m[1, 1])
+    q00, q01 = p00 * m[0, 2] + p01 * m[1, 2], p00 * m[0, 3] + p01 * m[1, 3]  # P⁻¹ Q
+    q10, q11 = p10 * m[0, 2] + p11 * m[1, 2], p10 * m[0, 3] + p11 * m[1, 3]
+    y0, y1 = p00 * v[0] + p01 * v[1], p10 * v[0] + p11 * v[1]                # P⁻¹ b1
+    s = _inv2(m[2, 2] - m[2, 0] * q00 - m[2, 1] * q10, m[2, 3] - m[2, 0] * q01 - m[2, 1] * q11,
+              m[3, 2] - m[3, 0] * q00 - m[3, 1] * q10, m[3, 3] - m[3, 0] * q01 - m[3, 1] * q11)
+    r0 = v[2] - m[2, 0] * y0 - m[2, 1] * y1
+    r1 = v[3] - m[3, 0] * y0 - m[3, 1] * y1
+    x2, x3 = s[0] * r0 + s[1] * r1, s[2] * r0 + s[3] * r1
+    return np.stack([y0 - q00 * x2 - q01 * x3, y1 - q10 * x2 - q11 * x3, x2, x3], axis=-2)
+
+
 def _lyap_kron(A: np.ndarray, Q: np.ndarray) -> np.ndarray:
     k = A.shape[-1]
-    S, iu = _sym_kron_operator(k)
-    m = len(iu[0])
+    upper, full = _sym_index(k)
+    m, batch = len(upper), A.shape[:-2]
     # (..., 1, k²) @ (k², m²): one small product per row, not one large threaded GEMM
-    M = (A.reshape(A.shape[:-2] + (1, k * k)) @ S).reshape(A.shape[:-2] + (m, m))
-    p = _solve_rows(M, -Q[..., iu[0], iu[1], None])[..., 0]
-    P = np.empty(A.shape)
-    P[..., iu[0], iu[1]] = p
-    P[..., iu[1], iu[0]] = p
-    return P
+    M = (A.reshape(batch + (1, k * k)) @ _sym_kron_operator(k)).reshape(batch + (m, m))
+    p = _solve_rows(M, -Q.reshape(batch + (k * k, 1))[..., upper, :])
+    return p[..., full, 0].reshape(A.shape)
 
 
 def _relative_residual(res: np.ndarray, *scale: np.ndarray) -> np.ndarray:
@@ -332,17 +415,21 @@ class _FixedBlock:
         self.lam_rep = lam[rep]
         self.W_rep = W[rep]
         self.V_rep = V[:, rep] * np.where(lam[rep].imag > 0, 2.0, 1.0)
-        # Lyapunov operator of A2 on the upper triangles of symmetric matrices, inverted
-        iu = np.triu_indices(k)
+        # Lyapunov operator of A2 on the packed upper triangles of symmetric matrices
         eye = np.eye(k)
         L = np.kron(eye, A2) + np.kron(A2, eye)  # vec (A2 P + P A2ᵀ), either vec order
-        duplicate = np.zeros((k * k, len(iu[0])))
-        for col, (i, j) in enumerate(zip(*iu)):
-            duplicate[i * k + j, col] = duplicate[j * k + i, col] = 1.0
-        rows = iu[0] * k + iu[1]
-        self.iu = iu
-        self.Linv_sym = np.linalg.inv(L[rows] @ duplicate)
+        self.upper, self.full = _sym_index(k)
+        duplicate = np.zeros((k * k, len(self.upper)))
+        duplicate[np.arange(k * k), self.full] = 1.0
+        self.Linv_sym = np.linalg.inv(L[self.upper] @ duplicate)
         self.Linv_dm = ca.DM(np.linalg.inv(L))
+        self._shifts: dict[int, np.ndarray] = {}
+
+    def shifts(self, k1: int) -> np.ndarray:
+        """``λ_i I`` (``k1 x k1``) for each representative eigenvalue, stacked."""
+        if k1 not in self._shifts:
+            self._shifts[k1] = self.lam_rep[:, None, None] * np.eye(k1)
+        return self._shifts[k1]
 
 
 @lru_cache(maxsize=8)
@@ -402,26 +489,23 @@ def lyap_cascade(A1: Any, A21: Any, A2: np.ndarray, Q1: Any) -> tuple[Any, Any, 
         R22 = ca.mtimes(A21, P21.T)
         P22 = ca.reshape(-ca.mtimes(fixed.Linv_dm, ca.vec(R22 + R22.T)), k2, k2)
         return P11, P21, P22
-    A1, Q1 = np.broadcast_arrays(np.asarray(A1, dtype=float), np.asarray(Q1, dtype=float))
+    A1, Q1 = _broadcast(A1, Q1)
     A21 = np.asarray(A21, dtype=float)
     P11 = lyap(A1, Q1)
     P21 = _sylvester_fixed(fixed, A1, A21 @ P11)
     R22 = A21 @ np.swapaxes(P21, -1, -2)
-    r = R22[..., fixed.iu[0], fixed.iu[1]] + R22[..., fixed.iu[1], fixed.iu[0]]
+    batch, k = R22.shape[:-2], R22.shape[-1]
+    r = (R22 + np.swapaxes(R22, -1, -2)).reshape(batch + (1, k * k))[..., fixed.upper]
     # (..., 1, m) @ (m, m): one small product per row, not one large threaded GEMM
-    p = -(r[..., None, :] @ fixed.Linv_sym.T)[..., 0, :]
-    P22 = np.empty(R22.shape)
-    P22[..., fixed.iu[0], fixed.iu[1]] = p
-    P22[..., fixed.iu[1], fixed.iu[0]] = p
-    return P11, P21, P22
+    p = -(r @ fixed.Linv_sym.T)
+    return P11, P21, p[..., 0, fixed.full].reshape(R22.shape)
 
 
 def _sylvester_fixed(fixed: _FixedBlock, A1: np.ndarray, R: np.ndarray) -> np.ndarray:
     """``A2 X + X A1ᵀ + R = 0`` for batched ``A1``, ``R`` and the fixed ``A2``."""
     if not fixed.diagonal:
         return _sylvester_kron(fixed.A2, A1, R)
-    k1 = A1.shape[-1]
-    shifted = A1[..., None, :, :] + fixed.lam_rep[:, None, None] * np.eye(k1)
+    shifted = A1[..., None, :, :] + fixed.shifts(A1.shape[-1])
     y = _solve_rows(shifted, -(fixed.W_rep @ R)[..., None])[..., 0]
     return (fixed.V_rep @ y).real
 
