@@ -407,7 +407,8 @@ class _FixedBlock:
         lam, V = np.linalg.eig(A2)
         W = np.linalg.inv(V)
         self.A2 = A2
-        # the shifted solves are backward stable; the only other error source is V itself
+        # the shifted solves are backward stable (residual-checked): the only other
+        # error source is the change of basis V itself
         self.diagonal = bool(np.linalg.cond(V) <= FIXED_COND_MAX)
         # A real A2 has real eigenvalues and conjugate pairs: keep one of each pair
         # (Im λ >= 0); the Sylvester solution X = V Y = Re(Σ_rep weight · v_i y_i).
@@ -467,8 +468,8 @@ def lyap_cascade(A1: Any, A21: Any, A2: np.ndarray, Q1: Any) -> tuple[Any, Any, 
     2. ``A2 P21 + P21 A1ᵀ + A21 P11 = 0`` (Sylvester). NumPy: with
        ``A2 = V Λ V⁻¹`` and ``Y = V⁻¹ P21`` each row is
        ``(λ_i I + A1) y_iᵀ = -(V⁻¹ A21 P11)_iᵀ`` — one batched ``k1 x k1``
-       complex solve (backward stable, LAPACK) per eigenvalue of ``A2`` with
-       ``Im λ >= 0`` (conjugate rows are conjugate). The eigenvector
+       complex solve (residual-checked, so backward stable) per eigenvalue of
+       ``A2`` with ``Im λ >= 0`` (conjugate rows are conjugate). The eigenvector
        condition number of ``A2`` is checked once; above ``FIXED_COND_MAX``
        the Kronecker form is used instead. CasADi: the Kronecker form.
     3. ``A2 P22 + P22 A2ᵀ + (A21 P21ᵀ + P21 A21ᵀ) = 0`` through the cached
