@@ -141,10 +141,13 @@ def bowl_problem(n_obj: int = 1) -> Problem:
         title="Toy bowl" + (" front" if n_obj == 2 else ""), spec_sha256="ab" * 32)
 
 
-PRESETS = {name: SolverPreset(name=name, algorithm=name, budget=budget, options=opts)
-           for name, budget, opts in (("slsqp", 200, {"ftol": 1e-10}), ("ga", 2000, {"pop": 40}),
-                                      ("ipopt", 500, {"n_points": 21}),
-                                      ("nsga2", 2000, {"pop": 40}))}
+# The ε-constraint preset is not called "ipopt": reports find it by its algorithm.
+PRESETS = {name: SolverPreset(name=name, algorithm=algorithm, budget=budget, options=opts)
+           for name, algorithm, budget, opts in (
+               ("slsqp", "scipy.slsqp", 200, {"ftol": 1e-10}),
+               ("ga", "pymoo.ga", 2000, {"pop": 40}),
+               ("eps-ipopt", "casadi.ipopt", 500, {"n_points": 21}),
+               ("nsga2", "pymoo.nsga2", 2000, {"pop": 40}))}
 
 
 def _failed(problem: Problem, solver: str, seed: int, message: str) -> Result:
@@ -197,10 +200,10 @@ def multi_problem() -> Problem:
 
 @pytest.fixture
 def multi_results(multi_problem: Problem) -> list[Result]:
-    """An exact ε-constraint front (ipopt), two noisy NSGA-II fronts, one failed run."""
+    """An exact ε-constraint front (eps-ipopt), two noisy NSGA-II fronts, one failed run."""
     p = multi_problem
     t = np.linspace(0.0, 5.0 / 6.0, 21)[:, None]  # Pareto set: t * (1, 2), a + b <= 2.5
-    out = [make_result(p, PRESETS["ipopt"], 0, x=None, status="optimal", n_evaluations=300,
+    out = [make_result(p, PRESETS["eps-ipopt"], 0, x=None, status="optimal", n_evaluations=300,
                        history=[[30.0 * k, 0.05 * k] for k in range(1, 11)],
                        certificate={"kkt_residual_max": 1e-9}, pareto_X=t * [1.0, 2.0])]
     rng = np.random.default_rng(2)

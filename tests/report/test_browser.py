@@ -41,9 +41,9 @@ def test_multi_objective_comparison_in_browser(multi_problem, multi_results, pre
     probe = check_page(path)
     text = probe["text"]
     for expected in ("HV gap", "Pareto front (21 points)", "no feasible individual",
-                     "ipopt (reference)"):
+                     "eps-ipopt (reference)"):
         assert expected in text, expected
-    assert probe["nSvgs"] == 2  # convergence and Pareto fronts (the ipopt run has no single x)
+    assert probe["nSvgs"] == 2  # convergence and Pareto fronts (the ε-constraint run has no single x)
 
 
 def test_all_failed_comparison_in_browser(single_problem, single_results, presets, check_page,

@@ -75,13 +75,13 @@ def test_comparison_tables(single_problem, single_results, presets, tmp_path: Pa
     assert "Runs without a feasible result (1)" in table
     footer = html[html.index('<footer id="provenance">'):]
     assert "0, 1, 2, 3" in footer  # GA seeds
-    assert presets["ipopt"].sha256 not in footer  # only solvers that ran
+    assert presets["eps-ipopt"].sha256 not in footer  # only solvers that ran
 
 
 def test_multi_objective_reports(multi_problem, multi_results, presets, tmp_path: Path):
     html = render_comparison(multi_problem, multi_results, tmp_path / "cmp", presets).read_text()
     table = section(html, "comparison")
-    assert "HV gap" in table and "ipopt</strong> (gradient ε-constraint sweep)" in table
+    assert "HV gap" in table and "eps-ipopt</strong> (gradient ε-constraint sweep)" in table
     assert table.count("<svg") == 2  # convergence and Pareto fronts
     assert "Pareto front (21 points)" in section(html, "solution")
     run = render_run(multi_problem, multi_results[1], tmp_path / "run", presets["nsga2"])

@@ -28,7 +28,7 @@ from workbench.result import Result
 if TYPE_CHECKING:
     from workbench.solvers.base import SolverPreset
 
-REFERENCE_ALGORITHM = "ipopt"  # presets of this algorithm give the reference Pareto front
+REFERENCE_ALGORITHM = "ipopt"  # presets of this algorithm ("casadi.ipopt") give the reference front
 BOUND_RTOL = 1e-6  # a variable this close (relative to its range) to a bound is "at bound"
 
 
@@ -81,8 +81,10 @@ def render_comparison(problem: Problem, results: Sequence[Result], out_dir: Path
     out_dir
         Directory to write to (created if missing).
     presets
-        Solver (preset) name to preset, shown in the provenance footer; a
-        preset of algorithm ``"ipopt"`` names the reference Pareto front.
+        Solver (preset) name to preset, shown in the provenance footer. The
+        first preset whose algorithm is IPOPT (``"casadi.ipopt"``) is the
+        gradient ε-constraint sweep whose front is the hypervolume reference;
+        without one, the solver named ``"ipopt"`` is.
 
     Returns
     -------
@@ -90,7 +92,8 @@ def render_comparison(problem: Problem, results: Sequence[Result], out_dir: Path
         The written ``index.html``.
     """
     presets = dict(presets or {})
-    reference = next((name for name, p in presets.items() if p.algorithm == REFERENCE_ALGORITHM),
+    reference = next((name for name, p in presets.items()
+                      if p.algorithm.rsplit(".", 1)[-1] == REFERENCE_ALGORITHM),
                      statistics.REFERENCE_SOLVER)
     multi = problem.n_obj > 1
     colors = {s: f"C{i % 8}" for i, s in enumerate(dict.fromkeys(r.solver for r in results))}
