@@ -38,6 +38,7 @@ from scipy.optimize import nnls
 from workbench.problems.base import Problem, Symbolic
 
 ACTIVE_TOL = 1e-6  # a constraint row or bound within this (normalised) distance is active
+KKT_TOL = 1e-6  # kkt_residual at or below this proves a first-order point (status "optimal")
 SYMBOLIC_ERRORS = (TypeError, NotImplementedError, RuntimeError, AttributeError)
 
 

@@ -9,21 +9,20 @@ so that variables of different units are equally well scaled.
 
 How evaluations are counted
     IPOPT: its objective-function calls (CasADi's ``n_call_nlp_f``); gradient,
-    constraint and Hessian calls at those points are not counted. IPOPT caps
-    iterations, not calls, so each start gets ``max_iter = remaining - 1`` and
-    its line-search backtracks can take the last start a few calls past the
-    budget. SLSQP: the number of distinct points at which the model is
-    evaluated (objective and constraints share one evaluation; exact
-    derivatives at an evaluated point are free, finite differences cost
-    ``n_var`` more); the count never exceeds the budget.
+    constraint and Hessian calls at those points are not counted. SLSQP: the
+    number of distinct points at which the model is evaluated (objective and
+    constraints share one evaluation; exact derivatives at an evaluated point
+    are free, finite differences cost ``n_var`` more). Neither count exceeds
+    the budget (see :func:`ipopt_local` for how IPOPT is stopped).
 
 Several objectives (IPOPT only): an ε-constraint sweep. The anchors minimise
 each objective alone (multi-start); then objective 1 is minimised subject to
-``objective_j <= ε_j`` (in minimisation sense) for every other objective over a
-grid of ``points`` values per objective between its anchor minimum and its
-worst anchor value, each warm-started from the previous grid point and falling
-back to the seeded starts until one converges. The feasible non-dominated
-solutions are the front.
+``objective_j <= ε_j`` (in minimisation sense) for every other objective, ε_j
+on the ``points - 2`` interior values of an even grid from its worst anchor
+value to its anchor minimum (the grid's ends are degenerate subproblems that
+the anchors stand for), each warm-started from the previous grid point and
+falling back to the seeded starts until one converges. The feasible
+non-dominated solutions are the front.
 """
 
 from __future__ import annotations
@@ -33,13 +32,14 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+import casadi as ca
 import numpy as np
 from scipy.optimize import minimize
 
 from workbench.problems.base import Constraint, Problem
 from workbench.result import Result
 from workbench.solvers.base import Option, SolverPreset, make_result, register, resolve_options
-from workbench.solvers.certificate import ipopt_report, kkt, symbolic_or_reason
+from workbench.solvers.certificate import KKT_TOL, ipopt_report, kkt, symbolic_or_reason
 from workbench.solvers.history import Recorder, nondominated, violation
 
 FRONT_TOL = 1e-8  # front points closer than this (relative to the front's extent) are one point
@@ -107,12 +107,10 @@ def multistart(problem: Problem, starts: np.ndarray, local: LocalSolver, budget:
     return best
 
 
-def _status(recorder: Recorder, best: LocalRun | None) -> str:
-    if best is None or not recorder.feasible:
-        return "infeasible"
-    if best.converged:
-        return "optimal"
-    return "budget" if best.out_of_budget else "feasible"
+def _converged(run: LocalRun, certificate: dict[str, Any]) -> bool:
+    """The local solver said so, or the KKT certificate proves a first-order point."""
+    residual = certificate.get("kkt_residual")
+    return run.converged or (residual is not None and residual <= KKT_TOL)
 
 
 def _single(problem: Problem, preset: SolverPreset, seed: int, local: LocalSolver,
@@ -122,18 +120,64 @@ def _single(problem: Problem, preset: SolverPreset, seed: int, local: LocalSolve
     starts = start_points(problem.n_var, options["starts"], options["sampling"], seed)
     best = multistart(problem, starts, local, preset.budget, recorder)
     x = recorder.best_x
-    certificate = {**kkt(problem, x), **best.report} if best is not None else {}
-    message = "; ".join(m for m in (best.message if best else "", note) if m)
-    return make_result(problem, preset, seed, x=x, status=_status(recorder, best),
+    certificate = {**kkt(problem, x), **best.report}
+    if not recorder.feasible:
+        status = "infeasible"
+    elif _converged(best, certificate):
+        status = "optimal"
+    else:
+        status = "budget" if best.out_of_budget else "feasible"
+    message = "; ".join(m for m in (best.message, note) if m)
+    return make_result(problem, preset, seed, x=x, status=status,
                        n_evaluations=recorder.n_eval, history=recorder.history(),
                        certificate=certificate, message=message)
 
 
 # -------------------------------------------------------------------- IPOPT
-def ipopt_local(problem: Problem, tol: float, max_iter: int) -> LocalSolver:
-    """An IPOPT local solver for the single-objective ``problem`` (exact derivatives)."""
-    import casadi as ca
+class IterationLimit(ca.Callback):
+    """IPOPT iteration callback that asks IPOPT to stop after ``limit`` iterations.
 
+    One solver then serves every limit: IPOPT is deterministic, so a solve
+    stopped after ``k`` iterations follows the first ``k`` iterations of any
+    longer solve from the same start.
+    """
+
+    def __init__(self, nx: int, ng: int) -> None:
+        ca.Callback.__init__(self)
+        self.nx, self.ng = nx, ng
+        self.limit, self.calls = 0, 0
+        self.construct("iteration_limit", {})
+
+    def get_n_in(self) -> int:
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i: int) -> str:
+        return "stop"
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        n = {"f": 1, "x": self.nx, "lam_x": self.nx, "g": self.ng, "lam_g": self.ng}
+        size = n.get(ca.nlpsol_out(i), 0)
+        return ca.Sparsity.dense(size) if size else ca.Sparsity(0, 0)
+
+    def eval(self, arg: list[Any]) -> list[float]:
+        self.calls += 1  # IPOPT calls it at iterations 0, 1, 2, ...
+        return [1.0 if self.calls > self.limit else 0.0]
+
+
+def ipopt_local(problem: Problem, tol: float, max_iter: int) -> LocalSolver:
+    """An IPOPT local solver for the single-objective ``problem`` (exact derivatives).
+
+    The budget is kept exactly: a start whose solve would use more objective
+    calls than remain is replayed, by bisection on the iteration limit, up to
+    the last iteration that fits (IPOPT is deterministic, so the replay is the
+    solve that stopped there; replays are not counted).
+    """
     sym, reason = symbolic_or_reason(problem)
     if sym is None:
         raise ValueError(f"IPOPT needs exact derivatives: {reason}")
@@ -141,27 +185,40 @@ def ipopt_local(problem: Problem, tol: float, max_iter: int) -> LocalSolver:
     u = ca.MX.sym("u", problem.n_var)
     fgh = ca.Function("fgh", [sym.x], [problem.sign[0] * sym.f[0], sym.g, sym.h])
     f, g, h = fgh(ca.DM(problem.lower) + ca.DM(problem.upper - problem.lower) * u)
-    nlp = {"x": u, "f": f, "g": ca.vertcat(g, h)}
     lbg = np.r_[np.full(len(ineq), -np.inf), np.zeros(len(eq))]
-    solvers: dict[int, Any] = {}
+    limit = IterationLimit(problem.n_var, len(ineq) + len(eq))
+    solver = ca.nlpsol("ipopt", "ipopt", {"x": u, "f": f, "g": ca.vertcat(g, h)}, {
+        "print_time": False, "iteration_callback": limit, "ipopt.print_level": 0,
+        "ipopt.sb": "yes", "ipopt.tol": tol, "ipopt.max_iter": max_iter,
+        "ipopt.bound_relax_factor": 0.0})
+
+    def run(u0: np.ndarray, iterations: int) -> tuple[dict[str, Any], dict[str, Any]]:
+        limit.limit, limit.calls = iterations, 0
+        sol = solver(x0=u0, lbx=0.0, ubx=1.0, lbg=lbg, ubg=0.0)
+        return sol, solver.stats()
 
     def local(u0: np.ndarray, remaining: int) -> LocalRun:
-        cap = int(min(max_iter, max(remaining - 1, 0)))
-        if cap not in solvers:
-            solvers[cap] = ca.nlpsol("ipopt", "ipopt", nlp, {
-                "print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
-                "ipopt.tol": tol, "ipopt.max_iter": cap, "ipopt.bound_relax_factor": 0.0})
-        solver = solvers[cap]
-        sol = solver(x0=u0, lbx=0.0, ubx=1.0, lbg=lbg, ubg=0.0)
-        stats = solver.stats()
+        sol, stats = run(u0, remaining - 1)
+        if stats["n_call_nlp_f"] > remaining:  # bisect: fits after `lo` iterations, not `hi`
+            lo, hi = 0, int(stats["iter_count"])
+            sol, stats = run(u0, lo)
+            while hi - lo > 1:
+                mid = (lo + hi) // 2
+                trial = run(u0, mid)
+                if trial[1]["n_call_nlp_f"] <= remaining:
+                    lo, (sol, stats) = mid, trial
+                else:
+                    hi = mid
         uu = np.clip(np.array(sol["x"], dtype=float).ravel(), 0.0, 1.0)
         status = str(stats["return_status"])
         report = ipopt_report(stats, uu, np.array(sol["lam_x"]), np.array(sol["g"]),
                               np.array(sol["lam_g"]), len(ineq))
+        stopped = status == "User_Requested_Stop"
         return LocalRun(uu, int(stats["n_call_nlp_f"]),
                         converged=status in ("Solve_Succeeded", "Solved_To_Acceptable_Level"),
-                        out_of_budget=status == "Maximum_Iterations_Exceeded",
-                        message=f"IPOPT: {status}", report={"ipopt": report})
+                        out_of_budget=stopped or status == "Maximum_Iterations_Exceeded",
+                        message="IPOPT: evaluation budget used" if stopped else f"IPOPT: {status}",
+                        report={"ipopt": report})
 
     return local
 
@@ -178,7 +235,7 @@ def _sweep(problem: Problem, preset: SolverPreset, seed: int, options: dict[str,
     """ε-constraint sweep of a problem with two or more objectives (see module docstring)."""
     total = Recorder(problem)
     starts = start_points(problem.n_var, options["starts"], options["sampling"], seed)
-    found: list[tuple[np.ndarray, Problem, bool]] = []  # feasible (x, subproblem, converged)
+    found: list[tuple[np.ndarray, Problem, LocalRun]] = []  # feasible (x, subproblem, run)
 
     def solve_sub(sub: Problem, first: np.ndarray, first_success: bool) -> tuple[Any, Any]:
         """Multi-start on one subproblem; its best run and point (None if infeasible)."""
@@ -191,7 +248,7 @@ def _sweep(problem: Problem, preset: SolverPreset, seed: int, options: dict[str,
         ev = problem.evaluate(x[None, :])
         total.observe(x[None, :], ev.F, violation(ev), n_eval=rec.n_eval, mark=False)
         if rec.feasible:
-            found.append((x, sub, bool(best.converged)))
+            found.append((x, sub, best))
         X = np.array([p[0] for p in found]).reshape(-1, problem.n_var)
         total.front(problem.evaluate(X).F)
         return best, x if rec.feasible else None
@@ -217,7 +274,7 @@ def _sweep(problem: Problem, preset: SolverPreset, seed: int, options: dict[str,
 
 
 def _front_result(problem: Problem, preset: SolverPreset, seed: int, total: Recorder,
-                  found: list[tuple[np.ndarray, Problem, bool]], complete: bool) -> Result:
+                  found: list[tuple[np.ndarray, Problem, LocalRun]], complete: bool) -> Result:
     """The sweep's Result: the non-dominated feasible solutions, each with its KKT residual."""
     if not found:
         return make_result(problem, preset, seed, x=total.least_infeasible_x, status="infeasible",
@@ -227,9 +284,11 @@ def _front_result(problem: Problem, preset: SolverPreset, seed: int, total: Reco
     F = problem.evaluate(X).F * problem.sign
     keep = nondominated(F, tol=FRONT_TOL * np.ptp(F, axis=0))
     order = keep[np.argsort(problem.evaluate(X[keep]).F[:, 0])]  # make_result's order
-    residuals = [kkt(found[i][1], found[i][0]).get("kkt_residual") for i in order]
+    certificates = {i: kkt(found[i][1], found[i][0]) for i in order}
+    residuals = [certificates[i].get("kkt_residual") for i in order]
     if complete:
-        status = "optimal" if all(found[i][2] for i in keep) else "feasible"
+        proved = all(_converged(found[i][2], certificates[i]) for i in order)
+        status = "optimal" if proved else "feasible"
     else:
         status = "budget" if total.n_eval >= preset.budget else "feasible"
     finite = [r for r in residuals if r is not None]
@@ -280,8 +339,6 @@ class PointOracle:
     STEP = 1.49e-8  # forward-difference step in box units (≈ sqrt of machine epsilon)
 
     def __init__(self, problem: Problem, exact: bool) -> None:
-        import casadi as ca
-
         self.problem = problem
         self.width = problem.upper - problem.lower
         self.note = ""
