@@ -188,9 +188,9 @@ def ipopt_local(problem: Problem, tol: float, max_iter: int) -> LocalSolver:
     lbg = np.r_[np.full(len(ineq), -np.inf), np.zeros(len(eq))]
     limit = IterationLimit(problem.n_var, len(ineq) + len(eq))
     solver = ca.nlpsol("ipopt", "ipopt", {"x": u, "f": f, "g": ca.vertcat(g, h)}, {
-        "print_time": False, "iteration_callback": limit, "ipopt.print_level": 0,
-        "ipopt.sb": "yes", "ipopt.tol": tol, "ipopt.max_iter": max_iter,
-        "ipopt.bound_relax_factor": 0.0})
+        "print_time": False, "show_eval_warnings": False, "iteration_callback": limit,
+        "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.tol": tol,
+        "ipopt.max_iter": max_iter, "ipopt.bound_relax_factor": 0.0})
 
     def run(u0: np.ndarray, iterations: int) -> tuple[dict[str, Any], dict[str, Any]]:
         limit.limit, limit.calls = iterations, 0
@@ -385,7 +385,7 @@ class PointOracle:
             if not np.isfinite(row).all():
                 raise OutsideDomain("model output is not finite")
             self._vkey, self._v = key, self._split(row)
-        return self._v
+        return tuple(np.copy(a) for a in self._v)
 
     def jacobians(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Gradient of the objective and Jacobians of the rows at ``u``."""
@@ -405,11 +405,17 @@ class PointOracle:
             if not np.isfinite(J).all():
                 raise OutsideDomain("derivatives are not finite")
             self._jkey, self._j = key, self._split(J)
-        return self._j
+        return tuple(np.copy(a) for a in self._j)
 
     def _split(self, a: np.ndarray) -> tuple[Any, np.ndarray, np.ndarray]:
+        """Objective, inequality and equality parts as fresh C-ordered arrays.
+
+        Fresh, so that a caller writing into them cannot spoil the cache, and
+        C-ordered because SciPy's SLSQP reads a strided gradient wrongly.
+        """
         ng = len(self.problem.constraint_rows()[0])
-        return a[0], a[1:1 + ng], a[1 + ng:]
+        a = np.array(a, dtype=float, order="C")
+        return a[0].copy(), a[1:1 + ng].copy(), a[1 + ng:].copy()
 
 
 def slsqp_local(problem: Problem, oracle: PointOracle, ftol: float, maxiter: int) -> LocalSolver:
