@@ -1,0 +1,134 @@
+"""IPOPT and SLSQP against closed-form optima, each other, and the analytic Pareto front."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from workbench.solvers import SolverPreset, solve
+from workbench.solvers.nlp import start_points
+
+IPOPT = SolverPreset("ipopt", "casadi.ipopt", budget=2000, options={"starts": 4})
+SLSQP = SolverPreset("slsqp", "scipy.slsqp", budget=2000, options={"starts": 4})
+
+
+def xy(result) -> np.ndarray:
+    return np.array([result.x["x"], result.x["y"]])
+
+
+@pytest.mark.parametrize(("name", "x_star", "f_star"), [
+    ("circle", (0.5, 0.5), 0.5),
+    ("on_circle", (-1.0, -1.0), -2.0),
+    ("maximise_on_disk", (2**-0.5, 2**-0.5), 2**0.5),
+    ("rosenbrock", (1.0, 1.0), 0.0),
+    ("rosenbrock_bound", (0.5, 0.25), 0.25),
+])
+def test_ipopt_reaches_closed_form_optimum(request, name, x_star, f_star):
+    problem = request.getfixturevalue(name)
+    r = solve(problem, IPOPT, seed=0)
+    assert r.status == "optimal"
+    np.testing.assert_allclose(xy(r), x_star, rtol=0, atol=1e-8)
+    assert next(iter(r.objectives.values())) == pytest.approx(f_star, abs=1e-8)
+    assert r.certificate["kkt_residual"] < 1e-8
+    ipopt = r.certificate["ipopt"]
+    assert ipopt["return_status"] == "Solve_Succeeded"
+    assert ipopt["primal_infeasibility"] < 1e-9
+    assert ipopt["dual_infeasibility"] < 1e-9
+    assert ipopt["complementarity"] < 1e-8
+
+
+def test_ipopt_multipliers_match_the_analytic_ones(circle, on_circle, rosenbrock_bound):
+    # ∇(x² + y²) = (1, 1) at (0.5, 0.5) against ∇g = -(1, 1) for g = -(x + y - 1): λ = 1
+    assert solve(circle, IPOPT, 0).certificate["multipliers"] == {
+        "s >= 1": pytest.approx(1.0, abs=1e-7)}
+    # ∇(x + y) = (1, 1) against ∇h = (x, y) = (-1, -1) for h = (x² + y² - 2) / 2: μ = 1
+    assert solve(on_circle, IPOPT, 0).certificate["multipliers"] == {
+        "r2 == 2": pytest.approx(1.0, abs=1e-7)}
+    # ∂f/∂x = -1 at (0.5, 0.25); per box unit (width 2.5) the bound multiplier is 2.5
+    cert = solve(rosenbrock_bound, IPOPT, 0).certificate
+    assert cert["active"] == ["x <= 0.5"]
+    assert cert["multipliers"]["x <= 0.5"] == pytest.approx(2.5, abs=1e-6)
+
+
+@pytest.mark.parametrize("name", ["circle", "on_circle", "maximise_on_disk", "rosenbrock",
+                                  "rosenbrock_bound", "rosenbrock_disk"])
+def test_slsqp_matches_ipopt(request, name):
+    problem = request.getfixturevalue(name)
+    a, b = solve(problem, IPOPT, 0), solve(problem, SLSQP, 0)
+    assert b.status == "optimal"
+    np.testing.assert_allclose(xy(b), xy(a), atol=1e-6)
+    assert b.objectives == pytest.approx(a.objectives, abs=1e-8)
+
+
+def test_rosenbrock_in_the_disk_matches_the_published_optimum(rosenbrock_disk):
+    # MATLAB's fmincon example: x = (0.7864, 0.6177), f = 0.0457, on the circle.
+    r = solve(rosenbrock_disk, IPOPT, 0)
+    np.testing.assert_allclose(xy(r), [0.7864, 0.6177], atol=1e-4)
+    assert r.objectives["f"] == pytest.approx(0.04567, abs=1e-5)
+    assert r.certificate["active"] == ["r2 <= 1"]
+
+
+def test_slsqp_finite_differences_match_exact_gradients(circle, numpy_only):
+    exact = solve(circle, SLSQP, 0)
+    fd = solve(circle, SolverPreset("fd", "scipy.slsqp", budget=2000, options={
+        "starts": 4, "derivatives": "finite-differences"}), 0)
+    np.testing.assert_allclose(xy(fd), xy(exact), atol=1e-6)
+    assert fd.n_evaluations > exact.n_evaluations  # each gradient costs n_var points
+    fallback = solve(numpy_only, SLSQP, 0)  # no CasADi form: finite differences, said so
+    np.testing.assert_allclose(xy(fallback), [0.5, 0.5], atol=1e-6)
+    assert "finite differences" in fallback.message
+    assert fallback.certificate["kkt_residual"] is None
+
+
+def test_ipopt_without_a_casadi_form_fails_with_the_reason(numpy_only):
+    r = solve(numpy_only, IPOPT, 0)
+    assert r.status == "failed"
+    assert "no CasADi form" in r.message and "NumPy only" in r.message
+
+
+@pytest.mark.parametrize("preset", [IPOPT, SLSQP], ids=["ipopt", "slsqp"])
+@pytest.mark.parametrize("budget", [1, 7, 30, 60])
+def test_gradient_solvers_keep_the_budget(rosenbrock, preset, budget):
+    r = solve(rosenbrock, preset.with_budget(budget), 0)
+    assert r.n_evaluations <= budget
+    assert r.history[-1][0] == r.n_evaluations
+    if r.status != "optimal":
+        assert r.status == "budget" and r.n_evaluations == budget
+
+
+def test_start_points_are_a_latin_hypercube():
+    U = start_points(3, 8, "lhs", seed=5)
+    assert U.shape == (8, 3) and ((U >= 0) & (U < 1)).all()
+    for column in U.T:  # one point in each of the 8 strata per variable
+        assert sorted(np.floor(column * 8).astype(int)) == list(range(8))
+    np.testing.assert_array_equal(U, start_points(3, 8, "lhs", seed=5))
+    assert not np.array_equal(U, start_points(3, 8, "lhs", seed=6))
+
+
+def test_ipopt_epsilon_sweep_is_the_analytic_front(biobjective, hypervolume_2d, analytic_hv):
+    r = solve(biobjective, SolverPreset("ipopt", "casadi.ipopt", budget=5000,
+                                                options={"starts": 4}), 0)
+    assert r.status == "optimal"
+    assert len(r.pareto) == 21  # two anchors and 19 interior ε values
+    X = np.array([[p["x"]["x"], p["x"]["y"]] for p in r.pareto])
+    F = np.array([[p["objectives"]["f1"], p["objectives"]["f2"]] for p in r.pareto])
+    np.testing.assert_allclose(X[:, 1], 0.0, atol=1e-8)  # Pareto set: y = 0, 0 <= x <= 2
+    np.testing.assert_allclose(F[:, 1], (2 - np.sqrt(F[:, 0])) ** 2, atol=1e-8)
+    # ε runs evenly from f2 = 4 (anchor of f1) to f2 = 0 (anchor of f2)
+    np.testing.assert_allclose(F[:, 1], np.linspace(4, 0, 21), atol=1e-8)
+    # the 21-point staircase under-covers the continuous front by a known sliver:
+    # each step loses ∫ over [f1_i, f1_{i+1}] of (f2_i - f2(a)) da, computed in closed form
+    x = 2 - np.sqrt(np.linspace(4, 0, 21))  # the front points' x, so f1 = x², f2 = (x - 2)²
+
+    def primitive(a):  # ∫ (2 - √a)² da = 4a - (8/3) a^1.5 + a²/2
+        return 4 * a - 8 / 3 * a**1.5 + a**2 / 2
+
+    f1, f2 = x**2, (x - 2) ** 2
+    loss = sum(f2[i] * (f1[i + 1] - f1[i]) - (primitive(f1[i + 1]) - primitive(f1[i]))
+               for i in range(20))
+    reference = np.array([4.4, 4.4])
+    assert hypervolume_2d(F, reference) == pytest.approx(analytic_hv - loss, rel=1e-9)
+    # history: normalised hypervolume with ideal (0, 0) and nadir (4, 4) -> scale 1/16
+    assert r.history[-1][1] == pytest.approx(hypervolume_2d(F, reference) / 16, rel=1e-9)
+    assert r.certificate["kkt_residual"] < 1e-8
+    assert len(r.certificate["kkt_residuals"]) == 21

@@ -1,0 +1,88 @@
+"""pymoo GA, DE, PSO and NSGA-II against closed-form optima and the analytic Pareto front."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from workbench.solvers import SolverPreset, solve
+
+METAHEURISTICS = ["pymoo.ga", "pymoo.de", "pymoo.pso"]
+
+
+def preset(algorithm: str, budget: int = 2000, **options) -> SolverPreset:
+    return SolverPreset(algorithm, algorithm, budget=budget, options=options)
+
+
+@pytest.mark.parametrize(("algorithm", "tol"), [("pymoo.ga", 1e-2), ("pymoo.de", 1e-3),
+                                                ("pymoo.pso", 1e-3)])
+def test_metaheuristics_get_near_the_constrained_optimum(circle, algorithm, tol):
+    r = solve(circle, preset(algorithm), seed=0)
+    assert r.status == "feasible"
+    assert r.objectives["f1"] == pytest.approx(0.5, abs=tol)  # closed form: (0.5, 0.5)
+    assert r.x["x"] + r.x["y"] >= 1 - 1e-6
+    np.testing.assert_allclose([r.x["x"], r.x["y"]], [0.5, 0.5], atol=10 * tol**0.5)
+
+
+@pytest.mark.parametrize("algorithm", METAHEURISTICS)
+def test_metaheuristics_respect_the_sense_of_a_maximised_objective(maximise_on_disk, algorithm):
+    r = solve(maximise_on_disk, preset(algorithm), seed=1)
+    assert r.objectives["s"] == pytest.approx(2**0.5, abs=2e-2)  # max x + y in the unit disk
+    values = [v for _, v in r.history]
+    assert values == sorted(values)  # best so far only grows for a maximised objective
+    assert values[-1] == r.objectives["s"]
+
+
+@pytest.mark.parametrize("algorithm", ["pymoo.de", "pymoo.pso"])
+def test_de_and_pso_find_the_rosenbrock_valley_floor(rosenbrock, algorithm):
+    r = solve(rosenbrock, preset(algorithm, budget=3000), seed=0)
+    assert r.objectives["f"] < 1e-3  # minimum 0 at (1, 1)
+    np.testing.assert_allclose([r.x["x"], r.x["y"]], [1, 1], atol=0.1)
+
+
+@pytest.mark.parametrize("algorithm", [*METAHEURISTICS, "pymoo.nsga2"])
+@pytest.mark.parametrize("budget", [100, 1234])
+def test_budget_is_never_exceeded(circle, algorithm, budget):
+    r = solve(circle, preset(algorithm, budget=budget, pop_size=40), seed=0)
+    # whole generations only: stop before one would pass the budget
+    assert budget - 40 < r.n_evaluations <= budget
+    assert r.history[-1][0] == r.n_evaluations
+
+
+def test_history_has_one_entry_per_generation(circle):
+    r = solve(circle, preset("pymoo.de", budget=400, pop_size=40), seed=0)
+    evaluations = [e for e, _ in r.history]
+    assert evaluations == list(range(40, 401, 40))[-len(evaluations):]
+    values = [v for _, v in r.history]
+    assert values == sorted(values, reverse=True)  # best feasible so far, minimised
+    assert values[-1] == r.objectives["f1"]
+
+
+def test_no_feasible_point_is_reported_as_infeasible(impossible):
+    r = solve(impossible, preset("pymoo.de", budget=400), seed=0)
+    assert r.status == "infeasible" and not r.ok
+    assert r.history == []  # no feasible objective to record
+    np.testing.assert_allclose([r.x["x"], r.x["y"]], [2, 2], atol=0.1)  # least infeasible
+
+
+def test_nsga2_front_matches_the_analytic_front(biobjective, hypervolume_2d, analytic_hv):
+    r = solve(biobjective, preset("pymoo.nsga2", budget=6000), seed=0)
+    assert r.status == "feasible" and len(r.pareto) == 100
+    F = np.array([[p["objectives"]["f1"], p["objectives"]["f2"]] for p in r.pareto])
+    # on the analytic front √f2 = 2 - √f1; nothing can lie beyond it
+    gap = np.sqrt(F[:, 1]) - (2 - np.sqrt(F[:, 0]))
+    assert gap.min() > -1e-9 and gap.mean() < 5e-3
+    assert F.min(axis=0) == pytest.approx([0, 0], abs=1e-3)  # reaches both anchors
+    hv = hypervolume_2d(F, np.array([4.4, 4.4]))
+    assert analytic_hv * (1 - 1e-2) < hv < analytic_hv
+    history = [v for _, v in r.history]
+    assert history[-1] > history[0]
+
+
+def test_nsga2_history_is_the_normalised_hypervolume_of_its_front(biobjective, hypervolume_2d):
+    r = solve(biobjective, preset("pymoo.nsga2", budget=2000, pop_size=50), seed=3)
+    F = np.array([[p["objectives"]["f1"], p["objectives"]["f2"]] for p in r.pareto])
+    ideal, nadir = F.min(axis=0), F.max(axis=0)
+    expected = hypervolume_2d((F - ideal) / (nadir - ideal), np.array([1.1, 1.1]))
+    assert r.history[-1] == [2000.0, pytest.approx(expected, rel=1e-12)]
+    assert [e for e, _ in r.history] == list(range(50, 2001, 50))
