@@ -1,0 +1,83 @@
+"""What every adapter promises: determinism, NaN-safe models, result conventions."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from workbench.result import Result
+from workbench.solvers import ALGORITHMS, SolverPreset, solve
+
+SMALL = {"pymoo.ga": {"pop_size": 20}, "pymoo.de": {"pop_size": 20}, "pymoo.pso": {"pop_size": 20},
+         "pymoo.nsga2": {"pop_size": 20}, "casadi.ipopt": {"starts": 3},
+         "scipy.slsqp": {"starts": 3}}
+
+
+def small(algorithm: str, budget: int = 400) -> SolverPreset:
+    return SolverPreset(algorithm, algorithm, budget=budget, options=SMALL[algorithm])
+
+
+def test_every_registered_algorithm_is_covered_here():
+    assert set(ALGORITHMS) == set(SMALL)
+    assert {name for name, (_, _, multi) in ALGORITHMS.items() if multi} == {
+        "pymoo.nsga2", "casadi.ipopt"}
+
+
+@pytest.mark.parametrize("algorithm", sorted(SMALL))
+@pytest.mark.parametrize("problem_name", ["circle", "biobjective"])
+def test_same_seed_same_result_bit_for_bit(request, algorithm, problem_name):
+    problem = request.getfixturevalue(problem_name)
+    if problem.n_obj > 1 and not ALGORITHMS[algorithm][2]:
+        pytest.skip("single-objective solver")
+    a, b = solve(problem, small(algorithm), 7), solve(problem, small(algorithm), 7)
+    assert a.x == b.x and a.objectives == b.objectives and a.history == b.history
+    assert a.pareto == b.pareto and a.n_evaluations == b.n_evaluations
+    assert a.status == b.status and a.certificate == b.certificate
+    if algorithm.startswith("pymoo."):  # (gradient solvers may well agree from other starts)
+        c = solve(problem, small(algorithm), 8)
+        assert (c.x, c.pareto, c.history) != (a.x, a.pareto, a.history)
+
+
+@pytest.mark.parametrize("algorithm", sorted(SMALL))
+def test_a_model_that_returns_nan_crashes_no_solver(sqrt_problem, algorithm):
+    # (√x - 1)² + y² is NaN for x < 0, a third of the box; the optimum is (1, 0)
+    r = solve(sqrt_problem, small(algorithm, budget=1000), 0)
+    assert r.status in ("optimal", "feasible"), r.message
+    assert r.objectives["f"] < 1e-2 and math.isfinite(r.objectives["f"])
+    np.testing.assert_allclose([r.x["x"], r.x["y"]], [1, 0], atol=0.1)
+    Result.from_json(r.to_json())  # no NaN anywhere: the JSON is strict
+
+
+@pytest.mark.parametrize(("algorithm", "tol"), [("casadi.ipopt", 1e-8), ("scipy.slsqp", 1e-5)])
+def test_gradient_solvers_reach_the_optimum_through_nan_regions(sqrt_problem, algorithm, tol):
+    r = solve(sqrt_problem, small(algorithm, budget=1000), 0)
+    assert r.status == "optimal"
+    np.testing.assert_allclose([r.x["x"], r.x["y"]], [1, 0], atol=tol)
+
+
+@pytest.mark.parametrize("algorithm", ["pymoo.ga", "casadi.ipopt", "scipy.slsqp"])
+def test_infeasible_problem_reports_the_least_infeasible_point(impossible, algorithm):
+    r = solve(impossible, small(algorithm), 0)
+    assert r.status == "infeasible" and not r.ok
+    assert r.history == []
+    np.testing.assert_allclose([r.x["x"], r.x["y"]], [2, 2], atol=0.2)
+    assert r.constraints["s"]["value"] < 10
+
+
+@pytest.mark.parametrize("algorithm", sorted(SMALL))
+def test_history_conventions(circle, algorithm):
+    r = solve(circle, small(algorithm), 0)
+    evaluations = [e for e, _ in r.history]
+    values = [v for _, v in r.history]
+    assert evaluations == sorted(evaluations) and evaluations[-1] == r.n_evaluations
+    assert values == sorted(values, reverse=True)  # best so far of a minimised objective
+    assert values[-1] == r.objectives["f1"]
+    assert r.n_evaluations <= 400
+    assert set(r.certificate) >= {"kkt_residual", "active", "multipliers", "max_violation"}
+
+
+def test_single_objective_solver_refuses_two_objectives(biobjective):
+    with pytest.raises(ValueError, match="single-objective"):
+        solve(biobjective, small("pymoo.ga"), 0)
