@@ -70,11 +70,17 @@ def test_a_float_option_accepts_an_int():
     assert resolve_options(SolverPreset("d", "pymoo.de", options={"F": 1}))["F"] == 1
 
 
-def test_docs_describe_every_option_and_status():
+def _toml(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return f'"{value}"' if isinstance(value, str) else repr(value)
+
+
+def test_docs_describe_every_option_with_its_default_and_every_status():
     text = (REPO / "docs" / "solvers.md").read_text()
     for algorithm, options in OPTIONS.items():
-        assert f"`{algorithm}`" in text
+        section = text.split(f"### `{algorithm}`")[1].split("\n## ")[0].split("\n### ")[0]
         for name, option in options.items():
-            assert f"`{name}`" in text, (algorithm, name)
+            assert f"| `{name}` | `{_toml(option.default)}` |" in section, (algorithm, name)
     for status in ("optimal", "feasible", "infeasible", "budget", "failed"):
         assert f"`{status}`" in text

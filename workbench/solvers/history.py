@@ -19,6 +19,7 @@ every ``g <= FEAS_TOL`` and every ``|h| <= FEAS_TOL``.
 from __future__ import annotations
 
 import numpy as np
+from pymoo.indicators.hv import HV
 
 from workbench.problems.base import Evaluation, Problem
 
@@ -55,8 +56,6 @@ def nondominated(F: np.ndarray, tol: float | np.ndarray = 0.0) -> np.ndarray:
 
 def hypervolume(F: np.ndarray, reference: np.ndarray) -> float:
     """Hypervolume dominated by the rows of ``F`` (minimisation) up to ``reference``."""
-    from pymoo.indicators.hv import HV
-
     F = np.atleast_2d(np.asarray(F, dtype=float))
     inside = F[(F < reference).all(axis=1)] if F.size else F
     return float(HV(ref_point=np.asarray(reference, dtype=float))(inside)) if len(inside) else 0.0
@@ -141,12 +140,12 @@ class Recorder:
 
         For several objectives each recorded front is turned to minimisation
         (``sign * F``) and normalised with the ideal and nadir points of the
-        *last* recorded front (the run's answer); the hypervolume is measured
-        against the reference point :data:`HV_MARGIN` (1.1) in every normalised
-        coordinate, so a front equal to the last one scores the same as the
-        report's per-run hypervolume of that front when it alone sets the scale.
-        A coordinate with no spread is only shifted. Fronts recorded before the
-        first feasible point are left out.
+        *last* recorded front (the run's answer, so it spans 0..1 in every
+        coordinate; a coordinate with no spread is only shifted); the
+        hypervolume is measured against the reference point :data:`HV_MARGIN`
+        (1.1) in every normalised coordinate. Earlier fronts are scored in the
+        same coordinates, so the values are comparable within the run. Fronts
+        recorded before the first feasible point are left out.
         """
         if self.n_obj == 1:
             return [list(e) for e in self._entries]

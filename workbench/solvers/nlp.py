@@ -306,7 +306,8 @@ def _front_result(problem: Problem, preset: SolverPreset, seed: int, total: Reco
                    "tol": Option(1e-10, "IPOPT convergence tolerance (scaled NLP error)",
                                  minimum=0.0),
                    "max_iter": Option(3000, "IPOPT iteration limit per local solve", minimum=0),
-                   "points": Option(21, "ε values per secondary objective in the sweep "
+                   "points": Option(21, "front points per secondary objective in the "
+                                        "ε-constraint sweep, the two anchors included "
                                         "(several objectives only)", minimum=2)})
 def ipopt(problem: Problem, preset: SolverPreset, seed: int) -> Result:
     """IPOPT from seeded starts; an ε-constraint front for two or more objectives."""
