@@ -175,7 +175,11 @@ def single_results(single_problem: Problem) -> list[Result]:
     for seed in (0, 1):
         r = make_result(p, PRESETS["slsqp"], seed, x=OPTIMUM, status="optimal", n_evaluations=24,
                         history=[[4, 1.9], [12, 0.7], [24, OPTIMAL_VALUE]],
-                        certificate={"kkt_residual": 3e-10, "iterations": 6})
+                        certificate={"kkt_residual": 3e-10, "iterations": 6,
+                                     "active": ["total <= 2.5"],
+                                     "solver_stats": {"return_status": "Solve_Succeeded",
+                                                      "dual_infeasibility": 9.314e-12,
+                                                      "note": "a long unbroken value " * 12}})
         r.wall_time_s = 0.02 + 0.01 * seed
         out.append(r)
     rng = np.random.default_rng(1)

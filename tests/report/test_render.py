@@ -44,6 +44,8 @@ def test_run_report_content(single_problem, single_results, presets, tmp_path: P
     assert '<span class="flag">active</span>' in solution  # a + b = 2.5 is the limit
     assert '<td class="num">4.74</td>' in solution  # baseline objective (2-1)^2 + (0.2-2)^2 + 0.5
     assert "kkt_residual" in solution and "3×10⁻¹⁰" in solution
+    assert '<table class="nested">' in solution and "9.314×10⁻¹²" in solution  # nested entries
+    assert "total &lt;= 2.5" in solution
     footer = html[html.index('<footer id="provenance">'):]
     assert single_problem.spec_sha256 in footer and presets["slsqp"].sha256 in footer
     assert re.search(r"Generated \d{4}-\d\d-\d\d \d\d:\d\d:\d\d UTC by workbench \d", footer)

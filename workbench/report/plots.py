@@ -54,12 +54,23 @@ _styled = matplotlib.rc_context(_STYLE)  # decorator: the report style, no globa
 class _TickFormatter(Formatter):
     """Tick labels written like the report's numbers (no mathtext).
 
-    On a log axis, minor ticks are labelled (at 2, 3 and 5 × 10ⁿ) only when
-    the axis spans less than about one decade, so it never goes unlabelled.
+    Labels get as many significant digits as it takes to tell neighbouring
+    ticks apart (at least three). On a log axis, minor ticks are labelled (at
+    2, 3 and 5 × 10ⁿ) only when the axis spans less than about one decade, so
+    it never goes unlabelled.
     """
 
     def __init__(self, minor: bool = False):
         self.minor = minor
+        self.digits = 3
+
+    def set_locs(self, locs: Sequence[float]) -> None:
+        super().set_locs(locs)
+        locs = np.sort(np.asarray(locs, dtype=float))
+        steps = np.diff(locs)
+        self.digits = 3
+        if len(locs) > 1 and steps.min() > 0 and not self.minor:
+            self.digits = max(3, math.ceil(math.log10(np.abs(locs).max() / steps.min())) + 1)
 
     def __call__(self, x: float, pos: int | None = None) -> str:
         if self.minor:
@@ -68,7 +79,7 @@ class _TickFormatter(Formatter):
                 return ""
             if round(x / 10 ** math.floor(math.log10(x) + 1e-9), 6) not in (2, 3, 5):
                 return ""
-        return format_number(x, 3)
+        return format_number(x, self.digits)
 
 
 def _figure() -> tuple[Figure, Axes]:
@@ -202,7 +213,8 @@ def median_band(runs: Sequence[Sequence[Sequence[float]]], grid: np.ndarray,
 @_styled
 def convergence_svg(histories: Mapping[str, Sequence[Sequence[Sequence[float]]]], *,
                     sense: str = "min", ylabel: str = "best feasible objective",
-                    target: float | None = None, colors: Mapping[str, str] | None = None) -> str:
+                    target: float | None = None, target_label: str = "best known",
+                    colors: Mapping[str, str] | None = None) -> str:
     """Median best-so-far vs evaluations per solver, with the IQR across seeds.
 
     Each run's step history is read on a common, log-spaced evaluation grid
@@ -218,7 +230,9 @@ def convergence_svg(histories: Mapping[str, Sequence[Sequence[Sequence[float]]]]
     ylabel
         Y-axis label, with units.
     target
-        Best known value, drawn as a dashed line.
+        A value to draw as a dashed line (the best known value, a threshold).
+    target_label
+        Its legend entry.
     colors
         Solver name to matplotlib colour, to keep solvers alike across figures
         (default: the colour cycle in the order of ``histories``).
@@ -254,7 +268,7 @@ def convergence_svg(histories: Mapping[str, Sequence[Sequence[Sequence[float]]]]
         if min(values) > 0 and max(values) / min(values) > 20:
             ax.set_yscale("log")
     if target is not None:
-        ax.axhline(target, color="#555555", linestyle="--", linewidth=0.9, label="best known")
+        ax.axhline(target, color="#555555", linestyle="--", linewidth=0.9, label=target_label)
     ax.set_xlabel("model evaluations")
     ax.set_ylabel(ylabel)
     if ax.get_legend_handles_labels()[0]:

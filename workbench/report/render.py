@@ -104,12 +104,22 @@ def render_comparison(problem: Problem, results: Sequence[Result], out_dir: Path
     for r in results:
         if r.history:
             histories.setdefault(r.solver, []).append(r.history)
-    if histories:
-        target = None if multi else statistics.best_known(problem, results)
+    target = None if multi else statistics.best_known(problem, results)
+    if histories and target is not None:
+        gaps = {s: [statistics.gap_history(h, target) for h in hs] for s, hs in histories.items()}
+        floor = format_number(statistics.RTOL / 100)
+        figures.append((f"Median relative gap of the best feasible value to the best known "
+                        f"value ({format_number(target)}) vs model evaluations; band: 25–75 % "
+                        f"across seeds; gaps below {floor} drawn at {floor}",
+                        Markup(convergence_svg(gaps, ylabel="relative gap to best known",
+                                               target=statistics.RTOL,
+                                               target_label="success threshold",
+                                               colors=colors))))
+    elif histories:
         figures.append(("Median best feasible value vs model evaluations; band: 25–75 % "
                         "across seeds", Markup(convergence_svg(
                             histories, sense=_history_sense(problem),
-                            ylabel=_history_label(problem), target=target, colors=colors))))
+                            ylabel=_history_label(problem), colors=colors))))
     if multi and any(r["feasible"] for r in runs):
         figures.append(_pareto_figure(problem, results, reference, colors))
     page = _template("comparison.html").render(

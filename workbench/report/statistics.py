@@ -82,6 +82,16 @@ def evaluations_to_target(result: Result, target: float, sense: str,
     return float(hits[0]) if hits else None
 
 
+def gap_history(history: Sequence[Sequence[float]], target: float,
+                floor: float = RTOL / 100) -> list[list[float]]:
+    """A history as relative gaps ``|value - target| / |target|`` (``/ 1`` for a zero target).
+
+    Gaps below ``floor`` are raised to it so that they stay visible on a log axis.
+    """
+    scale = abs(target) if target != 0 else 1.0
+    return [[e, max(abs(v - target) / scale, floor)] for e, v in history]
+
+
 # ---------------------------------------------------------- several objectives
 def front(problem: Problem, result: Result) -> np.ndarray:
     """The run's Pareto front as ``(m, n_obj)`` raw objective values (finite rows only).
