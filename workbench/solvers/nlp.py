@@ -231,72 +231,80 @@ def epsilon_problem(problem: Problem, eps: np.ndarray) -> Problem:
     return problem.with_objectives([problem.objectives[0]], extra)
 
 
+@dataclass
+class FrontPoint:
+    """A feasible solution of one sweep subproblem."""
+
+    x: np.ndarray
+    F: np.ndarray  # raw objectives of the multi-objective problem at x
+    subproblem: Problem  # the single-objective problem x solves (for its certificate)
+    run: LocalRun
+
+
 def _sweep(problem: Problem, preset: SolverPreset, seed: int, options: dict[str, Any]) -> Result:
     """ε-constraint sweep of a problem with two or more objectives (see module docstring)."""
     total = Recorder(problem)
     starts = start_points(problem.n_var, options["starts"], options["sampling"], seed)
-    found: list[tuple[np.ndarray, Problem, LocalRun]] = []  # feasible (x, subproblem, run)
+    found: list[FrontPoint] = []
 
-    def solve_sub(sub: Problem, first: np.ndarray, first_success: bool) -> tuple[Any, Any]:
-        """Multi-start on one subproblem; its best run and point (None if infeasible)."""
+    def solve_sub(sub: Problem, first: np.ndarray, first_success: bool) -> FrontPoint | None:
+        """Multi-start on one subproblem; its solution if feasible."""
         rec = Recorder(sub)
         local = ipopt_local(sub, options["tol"], options["max_iter"])
         best = multistart(sub, first, local, preset.budget - total.n_eval, rec, first_success)
+        if best is None:
+            return None
         x = rec.best_x
-        if x is None:
-            return best, None
         ev = problem.evaluate(x[None, :])
         total.observe(x[None, :], ev.F, violation(ev), n_eval=rec.n_eval, mark=False)
-        if rec.feasible:
-            found.append((x, sub, best))
-        X = np.array([p[0] for p in found]).reshape(-1, problem.n_var)
-        total.front(problem.evaluate(X).F)
-        return best, x if rec.feasible else None
+        if not rec.feasible:
+            return None
+        found.append(FrontPoint(x, ev.F[0], sub, best))
+        total.front(np.array([p.F for p in found]))
+        return found[-1]
 
-    anchors = [solve_sub(problem.with_objectives([o]), starts, False)[1]
-               for o in problem.objectives]
+    anchors = [solve_sub(problem.with_objectives([o]), starts, False) for o in problem.objectives]
     complete = all(a is not None for a in anchors)
     if complete:
-        payoff = problem.evaluate(np.array(anchors)).F * problem.sign
+        payoff = np.array([a.F for a in anchors]) * problem.sign
         # both ends of each ε range are degenerate subproblems; the anchors stand for them
         grids = [np.linspace(payoff[:, j].max(), payoff[j, j], options["points"])[1:-1]
                  for j in range(1, problem.n_obj)]
-        warm = (anchors[0] - problem.lower) / (problem.upper - problem.lower)
+        warm = anchors[0].run.u
         for eps in itertools.product(*grids):
             if total.n_eval >= preset.budget:
                 complete = False
                 break
-            best, x = solve_sub(epsilon_problem(problem, np.array(eps)),
-                                np.vstack([warm, starts]), True)
-            if x is not None and best.converged:
-                warm = best.u
+            point = solve_sub(epsilon_problem(problem, np.array(eps)), np.vstack([warm, starts]),
+                              True)
+            if point is not None and point.run.converged:
+                warm = point.run.u
     return _front_result(problem, preset, seed, total, found, complete)
 
 
 def _front_result(problem: Problem, preset: SolverPreset, seed: int, total: Recorder,
-                  found: list[tuple[np.ndarray, Problem, LocalRun]], complete: bool) -> Result:
+                  found: list[FrontPoint], complete: bool) -> Result:
     """The sweep's Result: the non-dominated feasible solutions, each with its KKT residual."""
     if not found:
         return make_result(problem, preset, seed, x=total.least_infeasible_x, status="infeasible",
                            n_evaluations=total.n_eval, history=total.history(),
                            message="no feasible point found")
-    X = np.array([p[0] for p in found])
-    F = problem.evaluate(X).F * problem.sign
-    keep = nondominated(F, tol=FRONT_TOL * np.ptp(F, axis=0))
-    order = keep[np.argsort(problem.evaluate(X[keep]).F[:, 0])]  # make_result's order
-    certificates = {i: kkt(found[i][1], found[i][0]) for i in order}
-    residuals = [certificates[i].get("kkt_residual") for i in order]
+    F = np.array([p.F for p in found])
+    keep = nondominated(F * problem.sign, tol=FRONT_TOL * np.ptp(F, axis=0))
+    front = [found[i] for i in keep[np.argsort(F[keep, 0])]]  # make_result's order
+    certificates = [kkt(p.subproblem, p.x) for p in front]
+    residuals = [c.get("kkt_residual") for c in certificates]
     if complete:
-        proved = all(_converged(found[i][2], certificates[i]) for i in order)
+        proved = all(_converged(p.run, c) for p, c in zip(front, certificates))
         status = "optimal" if proved else "feasible"
     else:
         status = "budget" if total.n_eval >= preset.budget else "feasible"
     finite = [r for r in residuals if r is not None]
     return make_result(problem, preset, seed, x=None, status=status, n_evaluations=total.n_eval,
-                       history=total.history(), pareto_X=X[keep],
+                       history=total.history(), pareto_X=np.array([p.x for p in front]),
                        certificate={"kkt_residual": max(finite) if finite else None,
                                     "kkt_residuals": residuals},
-                       message=f"ε-constraint sweep: {len(keep)} front points from "
+                       message=f"ε-constraint sweep: {len(front)} front points from "
                                f"{len(found)} feasible solves")
 
 
