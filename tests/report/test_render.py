@@ -75,6 +75,8 @@ def test_comparison_tables(single_problem, single_results, presets, tmp_path: Pa
     assert "<details>" in table and "Every run (6)" in table
     assert '<td class="num">100 %</td>' in table and '<td class="num">25 %</td>' in table
     assert "Runs without a feasible result (1)" in table
+    assert "relative gap of the best feasible value to the best known value (0.625)" in table
+    assert "success threshold" in table  # the 1e-4 line in the convergence plot
     footer = html[html.index('<footer id="provenance">'):]
     assert "0, 1, 2, 3" in footer  # GA seeds
     assert presets["eps-ipopt"].sha256 not in footer  # only solvers that ran

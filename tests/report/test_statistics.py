@@ -10,6 +10,7 @@ from workbench.report.statistics import (
     best_known,
     comparison_table,
     evaluations_to_target,
+    gap_history,
     hypervolume,
     run_hypervolumes,
     run_table,
@@ -79,6 +80,12 @@ def test_evaluations_to_target_reads_the_best_so_far(results):
     assert evaluations_to_target(results[1], 1.0, "min") == 100
     assert evaluations_to_target(results[2], 1.0, "min") is None
     assert evaluations_to_target(results[6], 1.0, "min") == 7
+
+
+def test_gap_history_is_relative_with_a_floor():
+    assert gap_history([[1, 3.0], [5, 2.0], [9, 2.0]], 2.0) == [[1, 0.5], [5, 1e-6], [9, 1e-6]]
+    assert gap_history([[1, -3.0]], -2.0) == [[1, 0.5]]
+    assert gap_history([[1, 0.25]], 0.0) == [[1, 0.25]]
 
 
 def test_comparison_table_minimise(results):

@@ -51,26 +51,16 @@ _SIZE = (6.4, 3.6)  # inches; scaled to the page width by CSS
 _styled = matplotlib.rc_context(_STYLE)  # decorator: the report style, no global state
 
 
-class _TickFormatter(Formatter):
-    """Tick labels written like the report's numbers (no mathtext).
+class _LogTickFormatter(Formatter):
+    """Log-axis tick labels written like the report's numbers (``0.1``, ``10``, ``1×10⁻⁶``).
 
-    Labels get as many significant digits as it takes to tell neighbouring
-    ticks apart (at least three). On a log axis, minor ticks are labelled (at
-    2, 3 and 5 × 10ⁿ) only when the axis spans less than about one decade, so
-    it never goes unlabelled.
+    Minor ticks are labelled (at 2, 3 and 5 × 10ⁿ) only when the axis spans
+    less than about one decade, so it never goes unlabelled. Faster than
+    matplotlib's mathtext labels, and no TeX-style glyph paths in the SVG.
     """
 
     def __init__(self, minor: bool = False):
         self.minor = minor
-        self.digits = 3
-
-    def set_locs(self, locs: Sequence[float]) -> None:
-        super().set_locs(locs)
-        locs = np.sort(np.asarray(locs, dtype=float))
-        steps = np.diff(locs)
-        self.digits = 3
-        if len(locs) > 1 and steps.min() > 0 and not self.minor:
-            self.digits = max(3, math.ceil(math.log10(np.abs(locs).max() / steps.min())) + 1)
 
     def __call__(self, x: float, pos: int | None = None) -> str:
         if self.minor:
@@ -79,7 +69,7 @@ class _TickFormatter(Formatter):
                 return ""
             if round(x / 10 ** math.floor(math.log10(x) + 1e-9), 6) not in (2, 3, 5):
                 return ""
-        return format_number(x, self.digits)
+        return format_number(x, 3)
 
 
 def _figure() -> tuple[Figure, Axes]:
@@ -91,9 +81,9 @@ def _to_svg(fig: Figure) -> str:
     """Serialise ``fig`` to the text of its ``<svg>`` element."""
     for ax in fig.axes:
         for axis in (ax.xaxis, ax.yaxis):
-            axis.set_major_formatter(_TickFormatter())
             if axis.get_scale() == "log":
-                axis.set_minor_formatter(_TickFormatter(minor=True))
+                axis.set_major_formatter(_LogTickFormatter())
+                axis.set_minor_formatter(_LogTickFormatter(minor=True))
     buf = io.StringIO()
     fig.savefig(buf, format="svg", metadata={"Date": None})
     text = buf.getvalue()
