@@ -96,3 +96,9 @@ def test_runs_from_another_spec_are_flagged(single_problem, single_results, tmp_
     other: Result = replace(single_results[0], spec_sha256="cd" * 32, seed=9)
     html = render_comparison(single_problem, [*single_results, other], tmp_path).read_text()
     assert "Some runs were made from another spec" in html and "cd" * 32 in html
+
+
+def test_comparison_shows_the_best_run(single_problem, single_results, tmp_path: Path):
+    ga_worst, slsqp_second = single_results[4], single_results[1]  # 0.6466 and 0.625
+    html = render_comparison(single_problem, [ga_worst, slsqp_second], tmp_path).read_text()
+    assert "<strong>slsqp</strong>, seed 1" in section(html, "solution")

@@ -98,7 +98,7 @@ def render_comparison(problem: Problem, results: Sequence[Result], out_dir: Path
     multi = problem.n_obj > 1
     colors = {s: f"C{i % 8}" for i, s in enumerate(dict.fromkeys(r.solver for r in results))}
     runs = statistics.run_table(problem, results, reference_solver=reference)
-    best = _best_run(results, runs, multi, reference)
+    best = _best_run(problem, results, runs, reference)
     figures = []
     histories: dict[str, list[list[list[float]]]] = {}
     for r in results:
@@ -312,18 +312,23 @@ def _pareto_figure(problem: Problem, results: Sequence[Result], reference: str |
                                       reference=reference, colors=colors))
 
 
-def _best_run(results: Sequence[Result], runs: Sequence[dict[str, Any]], multi: bool,
+def _best_run(problem: Problem, results: Sequence[Result], runs: Sequence[dict[str, Any]],
               reference: str) -> Result | None:
     """The run whose solution the comparison shows.
 
-    Single objective: a successful run (the best feasible objective). Several:
-    the reference solver's best-hypervolume run, else the best-hypervolume run.
+    Single objective: the first run with the best feasible objective (the best
+    known value). Several: the reference solver's best-hypervolume run, else
+    the best-hypervolume run.
     """
-    if multi:
-        scored = [(r.solver == reference, row["hypervolume"], i)
-                  for i, (r, row) in enumerate(zip(results, runs)) if row["feasible"]]
-        return results[max(scored)[2]] if scored else None
-    return next((r for r, row in zip(results, runs) if row["success"]), None)
+    feasible = [i for i, row in enumerate(runs) if row["feasible"]]
+    if not feasible:
+        return None
+    if problem.n_obj > 1:
+        best = max(feasible, key=lambda i: (results[i].solver == reference, runs[i]["hypervolume"]))
+    else:
+        sign = problem.objectives[0].sign
+        best = max(feasible, key=lambda i: -sign * runs[i]["objective"])
+    return results[best]
 
 
 def _environment() -> jinja2.Environment:
