@@ -367,8 +367,10 @@ class PointOracle:
     def reset(self, budget: int) -> None:
         """Start a new local solve with ``budget`` evaluations."""
         self.budget, self.n_eval = budget, 0
-        self._vkey: bytes | None = None
-        self._jkey: bytes | None = None
+        self._vkey: bytes | None = None  # the point whose values are cached in self._v
+        self._jkey: bytes | None = None  # the point whose Jacobians are cached in self._j
+        self._v: tuple[Any, np.ndarray, np.ndarray] = (0.0, np.zeros(0), np.zeros(0))
+        self._j: tuple[Any, np.ndarray, np.ndarray] = (np.zeros(0), np.zeros(0), np.zeros(0))
 
     def _charge(self, n: int) -> None:
         if self.n_eval + n > self.budget:
@@ -379,7 +381,7 @@ class PointOracle:
         """Rows ``[f, g..., h...]`` at points ``U`` with the NumPy model."""
         ev = self.problem.evaluate(to_x(self.problem, U))
         if (ev.domain > 0).any():
-            raise OutsideDomain(next(r for r in ev.reasons if r) or "outside the model's domain")
+            raise OutsideDomain(next((r for r in ev.reasons if r), "outside the model's domain"))
         return np.column_stack([ev.F[:, :1] * self.problem.sign[0], ev.G, ev.H])
 
     def values(self, u: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
@@ -400,13 +402,11 @@ class PointOracle:
         """Gradient of the objective and Jacobians of the rows at ``u``."""
         key = u.tobytes()
         if key != self._jkey:
+            f, g, h = self.values(u)  # the point itself: one evaluation if it is new
             if self._jacobians is not None:
-                if key != self._vkey:
-                    self._charge(1)
                 n = len(u)
                 J = np.vstack([np.array(v, dtype=float).reshape(-1, n) for v in self._jacobians(u)])
             else:
-                f, g, h = self.values(u)
                 step = np.where(u + self.STEP <= 1.0, self.STEP, -self.STEP)
                 self._charge(len(u))
                 rows = self._numpy(u[None, :] + np.diag(step))
@@ -417,14 +417,14 @@ class PointOracle:
         return tuple(np.copy(a) for a in self._j)
 
     def _split(self, a: np.ndarray) -> tuple[Any, np.ndarray, np.ndarray]:
-        """Objective, inequality and equality parts as fresh C-ordered arrays.
+        """Objective, inequality and equality parts, C-ordered.
 
-        Fresh, so that a caller writing into them cannot spoil the cache, and
-        C-ordered because SciPy's SLSQP reads a strided gradient wrongly.
+        C-ordered because SciPy's SLSQP reads a strided gradient wrongly; the
+        callers hand out copies so that nobody writing into them spoils the cache.
         """
         ng = len(self.problem.constraint_rows()[0])
-        a = np.array(a, dtype=float, order="C")
-        return a[0].copy(), a[1:1 + ng].copy(), a[1 + ng:].copy()
+        a = np.ascontiguousarray(a, dtype=float)
+        return a[0], a[1:1 + ng], a[1 + ng:]
 
 
 def slsqp_local(problem: Problem, oracle: PointOracle, ftol: float, maxiter: int) -> LocalSolver:
