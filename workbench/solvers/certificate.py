@@ -19,9 +19,8 @@ variables with different units. The check
 3. reports the stationarity residual
    ``kkt_residual = ‖∇f + Σ z_a ∇c_a‖∞ / max(1, |f(x)|, ‖∇f‖∞)``.
 
-A KKT point has ``kkt_residual ≈ 0`` *and* ``max_violation ≈ 0``. At an
-unconstrained, non-stationary point the residual is 1 (or ``‖∇f‖∞`` when
-the gradient is below 1).
+The residual lies between 0 and 1. A KKT point has ``kkt_residual ≈ 0``
+*and* ``max_violation ≈ 0``.
 
 :func:`ipopt_report` adds IPOPT's own view of its final iterate: its final
 primal and dual infeasibility and barrier parameter from the iteration log,
@@ -86,7 +85,7 @@ def kkt(problem: Problem, x: np.ndarray, active_tol: float = ACTIVE_TOL) -> dict
     --------
     At the minimum of ``x² + y²`` subject to ``x + y >= 1`` the gradient
     ``(1, 1)`` is balanced by one multiplier of 1 on the active row, so
-    ``kkt_residual`` is 0 and ``multipliers == {"sum >= 1": 1.0}``.
+    ``kkt_residual`` is 0 and ``multipliers == {"s >= 1": 1.0}`` (``s = x + y``).
     """
     import casadi as ca
 
