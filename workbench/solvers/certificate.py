@@ -19,8 +19,8 @@ variables with different units. The check
 3. reports the stationarity residual
    ``kkt_residual = ‖∇f + Σ z_a ∇c_a‖∞ / max(1, |f(x)|, ‖∇f‖∞)``.
 
-The residual lies between 0 and 1. A KKT point has ``kkt_residual ≈ 0``
-*and* ``max_violation ≈ 0``.
+The residual is ≈ 0 at a stationary point and of order 1 far from one (at
+most ``√n_var``); a KKT point also needs ``max_violation ≈ 0``.
 
 :func:`ipopt_report` adds IPOPT's own view of its final iterate: its final
 primal and dual infeasibility and barrier parameter from the iteration log,
