@@ -46,6 +46,7 @@ def test_run_report_content(single_problem, single_results, presets, tmp_path: P
     assert "kkt_residual" in solution and "3×10⁻¹⁰" in solution
     assert '<table class="nested">' in solution and "9.314×10⁻¹²" in solution  # nested entries
     assert "total &lt;= 2.5" in solution
+    assert "Best feasible value vs model evaluations</figcaption>" in html
     footer = html[html.index('<footer id="provenance">'):]
     assert single_problem.spec_sha256 in footer and presets["slsqp"].sha256 in footer
     assert re.search(r"Generated \d{4}-\d\d-\d\d \d\d:\d\d:\d\d UTC by workbench \d", footer)
@@ -87,6 +88,7 @@ def test_multi_objective_reports(multi_problem, multi_results, presets, tmp_path
     table = section(html, "comparison")
     assert "HV gap" in table and "eps-ipopt</strong> (gradient ε-constraint sweep)" in table
     assert table.count("<svg") == 2  # convergence and Pareto fronts
+    assert "Median feasible-front hypervolume vs model evaluations; band" in table
     assert "Pareto front (21 points)" in section(html, "solution")
     run = render_run(multi_problem, multi_results[1], tmp_path / "run", presets["nsga2"])
     assert "Pareto front (25 points)" in run.read_text()

@@ -55,9 +55,7 @@ def render_run(problem: Problem, result: Result, out_dir: Path,
     """
     figures = _family_figures(problem, result)
     if result.history:
-        sense = _history_sense(problem)
-        figures.append(("Best feasible value vs model evaluations", Markup(convergence_svg(
-            {result.solver: [result.history]}, sense=sense, ylabel=_history_label(problem)))))
+        figures.append(_convergence_figure(problem, [result]))
     if problem.n_obj > 1 and result.pareto:
         figures.append(_pareto_figure(problem, [result], reference=None))
     page = _template("run.html").render(
@@ -100,26 +98,8 @@ def render_comparison(problem: Problem, results: Sequence[Result], out_dir: Path
     runs = statistics.run_table(problem, results, reference_solver=reference)
     best = _best_run(problem, results, runs, reference)
     figures = []
-    histories: dict[str, list[list[list[float]]]] = {}
-    for r in results:
-        if r.history:
-            histories.setdefault(r.solver, []).append(r.history)
-    target = None if multi else statistics.best_known(problem, results)
-    if histories and target is not None:
-        gaps = {s: [statistics.gap_history(h, target) for h in hs] for s, hs in histories.items()}
-        floor = format_number(statistics.RTOL / 100)
-        figures.append((f"Median relative gap of the best feasible value to the best known "
-                        f"value ({format_number(target)}) vs model evaluations; band: 25–75 % "
-                        f"across seeds; gaps below {floor} drawn at {floor}",
-                        Markup(convergence_svg(gaps, ylabel="relative gap to best known",
-                                               target=statistics.RTOL,
-                                               target_label="success threshold",
-                                               colors=colors))))
-    elif histories:
-        figures.append(("Median best feasible value vs model evaluations; band: 25–75 % "
-                        "across seeds", Markup(convergence_svg(
-                            histories, sense=_history_sense(problem),
-                            ylabel=_history_label(problem), colors=colors))))
+    if any(r.history for r in results):
+        figures.append(_convergence_figure(problem, results, colors, relative=True))
     if multi and any(r["feasible"] for r in runs):
         figures.append(_pareto_figure(problem, results, reference, colors))
     page = _template("comparison.html").render(
@@ -272,6 +252,36 @@ def _family_figures(problem: Problem, result: Result) -> list[tuple[str, Markup]
     if not result.ok or len(result.x) != problem.n_var:
         return []
     return [(caption, Markup(svg)) for caption, svg in problem.family.figures(problem, result.x)]
+
+
+def _convergence_figure(problem: Problem, results: Sequence[Result],
+                        colors: Mapping[str, str] | None = None,
+                        relative: bool = False) -> tuple[str, Markup]:
+    """Best-so-far vs evaluations of runs with a history (median and band per solver).
+
+    With ``relative`` and one objective the curves are relative gaps to the
+    best known value, with the success threshold drawn.
+    """
+    histories: dict[str, list[list[list[float]]]] = {}
+    for r in results:
+        if r.history:
+            histories.setdefault(r.solver, []).append(r.history)
+    many = any(len(hs) > 1 for hs in histories.values())
+    band = "; band: 25–75 % across seeds" if many else ""
+    target = statistics.best_known(problem, results) if relative and problem.n_obj == 1 else None
+    if target is None:
+        what = "feasible-front hypervolume" if problem.n_obj > 1 else "best feasible value"
+        caption = f"{'Median ' + what if many else what.capitalize()} vs model evaluations{band}"
+        return caption, Markup(convergence_svg(histories, sense=_history_sense(problem),
+                                               ylabel=_history_label(problem), colors=colors))
+    gaps = {s: [statistics.gap_history(h, target) for h in hs] for s, hs in histories.items()}
+    floor = format_number(statistics.RTOL / 100)
+    caption = (f"{'Median relative' if many else 'Relative'} gap of the best feasible value to "
+               f"the best known value ({format_number(target)}) vs model evaluations{band}; "
+               f"gaps below {floor} drawn at {floor}")
+    return caption, Markup(convergence_svg(gaps, ylabel="relative gap to best known",
+                                           target=statistics.RTOL,
+                                           target_label="success threshold", colors=colors))
 
 
 def _history_sense(problem: Problem) -> str:
