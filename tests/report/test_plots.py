@@ -23,6 +23,9 @@ def test_step_curve_holds_the_best_so_far():
     np.testing.assert_array_equal(step_curve(history, grid, "min"), [NAN, 5, 5, 5, 3, 3])
     np.testing.assert_array_equal(step_curve(history, grid, "max"), [NAN, 5, 5, 7, 7, 7])
     assert np.isnan(step_curve([], grid, "min")).all()
+    # missing and non-finite entries (a run without a feasible point yet) are skipped
+    np.testing.assert_array_equal(step_curve([[5, None], [10, np.inf], [20, 2.0]], grid, "min"),
+                                  [NAN, NAN, NAN, 2, 2, 2])
 
 
 def test_median_band_across_runs():

@@ -27,6 +27,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import Formatter
 
 from workbench.report.formatting import format_number
+from workbench.report.statistics import best_so_far
 
 MAX_POINTS = 400  # vertices per drawn line, after subsampling
 GRID_POINTS = 200  # evaluation-grid points for convergence curves
@@ -140,7 +141,7 @@ def step_curve(history: Sequence[Sequence[float]], grid: np.ndarray, sense: str)
     Parameters
     ----------
     history
-        ``[[evaluations, value], ...]``; non-finite values are ignored.
+        ``[[evaluations, value], ...]``; missing and non-finite values are ignored.
     grid
         Evaluation counts at which to read the curve.
     sense
@@ -152,22 +153,18 @@ def step_curve(history: Sequence[Sequence[float]], grid: np.ndarray, sense: str)
         Same shape as ``grid``; NaN before the first recorded evaluation, the
         last best-so-far value after the final one.
     """
-    h = np.asarray(history, dtype=float).reshape(-1, 2)
-    h = h[np.isfinite(h).all(axis=1)]
+    h = best_so_far(history, sense)
     out = np.full(np.shape(grid), np.nan)
-    if not len(h):
-        return out
-    h = h[np.argsort(h[:, 0], kind="stable")]
-    best = (np.minimum if sense == "min" else np.maximum).accumulate(h[:, 1])
     idx = np.searchsorted(h[:, 0], grid, side="right") - 1
     seen = idx >= 0
-    out[seen] = best[idx[seen]]
+    out[seen] = h[idx[seen], 1]
     return out
 
 
 def _last_evaluation(runs: Sequence[Sequence[Sequence[float]]]) -> float | None:
     """The largest evaluation count with a finite value in any of ``runs``."""
-    return max((e for h in runs for e, v in h if np.isfinite(e) and np.isfinite(v)), default=None)
+    ends = [h[-1, 0] for h in (best_so_far(r, "min") for r in runs) if len(h)]
+    return float(max(ends)) if ends else None
 
 
 def median_band(runs: Sequence[Sequence[Sequence[float]]], grid: np.ndarray,
@@ -233,11 +230,11 @@ def convergence_svg(histories: Mapping[str, Sequence[Sequence[Sequence[float]]]]
         The ``<svg>`` element.
     """
     fig, ax = _figure()
-    points = [(e, v) for runs in histories.values() for h in runs for e, v in h
-              if np.isfinite(e) and np.isfinite(v)]
-    if points:
+    points = np.vstack([best_so_far(h, sense) for runs in histories.values() for h in runs]
+                       or [np.zeros((0, 2))])
+    if len(points):
         ends = [e for runs in histories.values() if (e := _last_evaluation(runs)) is not None]
-        lo = max(min(e for e, _ in points), 1.0)
+        lo = max(points[:, 0].min(), 1.0)
         hi = max(max(ends), lo * 1.0001)
         grid = np.unique([*np.geomspace(lo, hi, GRID_POINTS), *ends])
         colors = _colors(histories, colors)
@@ -254,7 +251,7 @@ def convergence_svg(histories: Mapping[str, Sequence[Sequence[Sequence[float]]]]
                 ax.fill_between(grid[seen], q25[seen], q75[seen], step="post", alpha=0.2,
                                 color=colors[solver], linewidth=0)
         ax.set_xscale("log")
-        values = [v for _, v in points] + ([target] if target is not None else [])
+        values = [*points[:, 1], *([target] if target is not None else [])]
         if min(values) > 0 and max(values) / min(values) > 20:
             ax.set_yscale("log")
     if target is not None:

@@ -123,7 +123,8 @@ def problem_view(problem: Problem) -> dict[str, Any]:
         "name": problem.name, "title": _title(problem),
         "family": fam.name, "description": fam.description.rstrip("."),
         "equations": fam.equations.rstrip("."),
-        "variables": [{"name": v.name, "lower": v.lower, "upper": v.upper, "unit": v.unit,
+        "variables": [{"name": v.name, "lower": v.lower, "upper": v.upper,
+                       "unit": v.unit or _unit(params, v.name),
                        "baseline": v.baseline,
                        "description": v.description or _describe(params, v.name)}
                       for v in problem.variables],
@@ -150,6 +151,7 @@ def solution_view(problem: Problem, result: Result) -> dict[str, Any]:
     """
     fam = problem.family
     outputs = {o.name: o for o in fam.outputs}
+    params = {p.name: p for p in fam.parameters}
     base = _baseline_outputs(problem)
     variables = []
     for v in problem.variables:
@@ -157,7 +159,8 @@ def solution_view(problem: Problem, result: Result) -> dict[str, Any]:
         tol = BOUND_RTOL * (v.upper - v.lower)
         at = None if value is None else ("lower" if value <= v.lower + tol else
                                          "upper" if value >= v.upper - tol else None)
-        variables.append({"name": v.name, "value": value, "unit": v.unit, "lower": v.lower,
+        variables.append({"name": v.name, "value": value, "unit": v.unit or _unit(params, v.name),
+                          "lower": v.lower,
                           "upper": v.upper, "baseline": v.baseline, "at_bound": at})
     objectives = [{"name": o.name, "value": result.objectives.get(o.name),
                    "sense": o.sense, "unit": o.unit or _unit(outputs, o.name),

@@ -29,13 +29,15 @@ Examples
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from pymoo.indicators.hv import HV
 
-from workbench.problems.base import Problem
 from workbench.result import STATUSES, Result
+
+if TYPE_CHECKING:
+    from workbench.problems.base import Problem
 
 RTOL = 1e-4  # relative distance to the best known value that counts as success
 REFERENCE_SOLVER = "ipopt"  # the gradient ε-constraint sweep whose front is the HV reference
@@ -67,18 +69,28 @@ def within(value: float, target: float, rtol: float = RTOL) -> bool:
     return abs(value - target) <= rtol * scale
 
 
+def best_so_far(history: Sequence[Sequence[float | None]], sense: str) -> np.ndarray:
+    """A history as ``(k, 2)`` rows of evaluations and best-so-far value.
+
+    Rows with a missing or non-finite entry are dropped, the rest sorted by
+    evaluations; the value becomes the running minimum (``sense="min"``) or
+    maximum.
+    """
+    h = np.array(history, dtype=float).reshape(-1, 2)
+    h = h[np.isfinite(h).all(axis=1)]
+    h = h[np.argsort(h[:, 0], kind="stable")]
+    h[:, 1] = (np.minimum if sense == "min" else np.maximum).accumulate(h[:, 1])
+    return h
+
+
 def evaluations_to_target(result: Result, target: float, sense: str,
                           rtol: float = RTOL) -> float | None:
     """First evaluation count at which the best-so-far value is within ``rtol`` of ``target``.
 
-    The best-so-far value is the running minimum (``sense="min"``) or maximum of
-    the history's values; None when the history never gets there.
+    The best-so-far value is that of :func:`best_so_far`; None when the
+    history never gets there.
     """
-    h = np.asarray(result.history, dtype=float).reshape(-1, 2)
-    h = h[np.isfinite(h).all(axis=1)]
-    h = h[np.argsort(h[:, 0], kind="stable")]
-    best = (np.minimum if sense == "min" else np.maximum).accumulate(h[:, 1])
-    hits = [e for e, b in zip(h[:, 0], best) if within(b, target, rtol)]
+    hits = [e for e, b in best_so_far(result.history, sense) if within(b, target, rtol)]
     return float(hits[0]) if hits else None
 
 
