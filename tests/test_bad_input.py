@@ -85,3 +85,17 @@ def test_point_outside_the_model_domain_is_infeasible_with_a_reason(cli):
     out = json.loads(proc.stdout)
     assert out["in_domain"] is False and out["feasible"] is False
     assert "damping = -50 must be > 0" in out["reason"]
+
+
+def test_unknown_solver_option_in_a_preset(tmp_path, cli):
+    preset = tmp_path / "mine.toml"
+    preset.write_text('name = "mine"\nalgorithm = "pymoo.ga"\nbudget = 500\n[options]\npop_sise = 20\n')
+    line = _one_line_error(cli("run", "problems/damper_tuning.toml", "--solver", str(preset)))
+    assert f"{preset}: options: unknown option 'pop_sise'" in line and "pop_size" in line
+
+
+def test_study_budget_below_population_size(tmp_path, cli, spec_text):
+    path = tmp_path / "tiny.toml"
+    path.write_text(spec_text.replace("budget = 5000", "budget = 10"))
+    line = _one_line_error(cli("compare", str(path), "--solvers", "ga", "--repeats", "1"))
+    assert f"{path}: study.budget:" in line and "pop_size 50" in line

@@ -18,7 +18,16 @@ import numpy as np
 
 from workbench import __version__
 from workbench.solvers import SolverPreset
-from workbench.spec import REPO_ROOT, Spec, SpecError, did_you_mean, load_preset, load_spec, to_si
+from workbench.spec import (
+    REPO_ROOT,
+    Spec,
+    SpecError,
+    check_preset,
+    did_you_mean,
+    load_preset,
+    load_spec,
+    to_si,
+)
 
 DEFAULT_SOLVER = "ipopt"
 
@@ -64,6 +73,7 @@ def _presets(spec: Spec, names: list[str]) -> list[SolverPreset]:
     budget = spec.study.budget if spec.study else None
     presets = [load_preset(n).with_budget(budget) for n in names]
     for p in presets:
+        check_preset(p, spec.path, "study.budget")
         if len(spec.objectives) > 1 and not ALGORITHMS[p.algorithm][2]:
             raise SpecError(spec.path, "study.solvers", f"solver {p.name!r} ({p.algorithm}) is "
                             f"single-objective; this spec has {len(spec.objectives)} objectives")

@@ -26,7 +26,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from workbench.problems import FAMILIES
 from workbench.problems.base import Constraint, Family, Objective, Problem, Variable
-from workbench.solvers import ALGORITHMS, SolverPreset
+from workbench.solvers import ALGORITHMS, SolverPreset, resolve_options
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 Raw = float | int | str
@@ -193,7 +193,8 @@ def _model_at(model: type[BaseModel], loc: tuple[Any, ...]) -> type[BaseModel] |
 
 
 def _pydantic_error(file: str | Path, exc: ValidationError, root: type[BaseModel]) -> SpecError:
-    err = exc.errors()[0]
+    # an unknown key usually explains a missing one ("lowr" for "lower"): report it first
+    err = sorted(exc.errors(), key=lambda e: e["type"] != "extra_forbidden")[0]
     loc = tuple(err["loc"])
     key = ".".join(str(p) for p in loc)
     if err["type"] == "extra_forbidden":
@@ -363,5 +364,15 @@ def load_preset(name_or_path: str | Path) -> SolverPreset:
     if shape.algorithm not in ALGORITHMS:
         raise SpecError(path, "algorithm", f"unknown algorithm {shape.algorithm!r}; "
                                            f"{did_you_mean(shape.algorithm, ALGORITHMS)}")
-    return SolverPreset(name=shape.name, algorithm=shape.algorithm, description=shape.description,
-                        budget=shape.budget, options=dict(shape.options))
+    preset = SolverPreset(name=shape.name, algorithm=shape.algorithm, description=shape.description,
+                          budget=shape.budget, options=dict(shape.options))
+    check_preset(preset, path, "options")
+    return preset
+
+
+def check_preset(preset: SolverPreset, file: str | Path, key: str) -> None:
+    """Raise SpecError if the preset's options (or budget) are not accepted by its algorithm."""
+    try:
+        resolve_options(preset)
+    except ValueError as exc:
+        raise SpecError(file, key, str(exc)) from None

@@ -25,6 +25,11 @@ import numpy as np
 
 Sense = Literal["min", "max"]
 
+FEASIBILITY_TOL = 1e-8
+"""Tolerance on the normalised constraint rows (relative to each limit): a point
+is feasible when it is inside the model's domain, every ``g <= tol`` and every
+``|h| <= tol``. One rule for every solver, the reports and the CLI."""
+
 
 @dataclass(frozen=True)
 class Parameter:
@@ -151,13 +156,13 @@ class Evaluation:
     domain: np.ndarray
     reasons: list[str | None]
 
-    def violation(self, eq_tol: float = 1e-6) -> np.ndarray:
-        """Total constraint violation per point (0 for feasible points)."""
-        cv = self.domain.copy()
+    def violation(self, tol: float = FEASIBILITY_TOL) -> np.ndarray:
+        """Constraint violation per point beyond ``tol`` (0 for feasible points)."""
+        cv = self.domain.astype(float).copy()
         if self.G.shape[1]:
-            cv += np.maximum(self.G, 0.0).sum(axis=1)
+            cv += np.maximum(self.G - tol, 0.0).sum(axis=1)
         if self.H.shape[1]:
-            cv += np.maximum(np.abs(self.H) - eq_tol, 0.0).sum(axis=1)
+            cv += np.maximum(np.abs(self.H) - tol, 0.0).sum(axis=1)
         return cv
 
     @property

@@ -10,10 +10,8 @@ Every adapter feeds what it evaluated into one :class:`Recorder`, which keeps
   objective; ``[evaluations so far, hypervolume of the feasible front]`` for
   several (see :meth:`Recorder.history`).
 
-Feasibility is judged with one tolerance, :data:`FEAS_TOL`, on the normalised
-constraint rows of :class:`workbench.problems.base.Problem` (relative to each
-constraint's limit): a point is feasible when it is inside the model's domain,
-every ``g <= FEAS_TOL`` and every ``|h| <= FEAS_TOL``.
+Feasibility is judged by :meth:`workbench.problems.base.Evaluation.violation`,
+with the one tolerance :data:`workbench.problems.base.FEASIBILITY_TOL`.
 """
 
 from __future__ import annotations
@@ -23,18 +21,12 @@ from pymoo.indicators.hv import HV
 
 from workbench.problems.base import Evaluation, Problem
 
-FEAS_TOL = 1e-6  # feasibility tolerance on normalised constraint rows (relative to the limit)
 HV_MARGIN = 1.1  # hypervolume reference point, in ideal/nadir-normalised coordinates
 
 
 def violation(ev: Evaluation) -> np.ndarray:
-    """Constraint violation per point beyond :data:`FEAS_TOL` (0 for feasible points)."""
-    cv = ev.domain.astype(float).copy()
-    if ev.G.shape[1]:
-        cv += np.maximum(ev.G - FEAS_TOL, 0.0).sum(axis=1)
-    if ev.H.shape[1]:
-        cv += np.maximum(np.abs(ev.H) - FEAS_TOL, 0.0).sum(axis=1)
-    return cv
+    """Constraint violation per point beyond the feasibility tolerance (0 if feasible)."""
+    return ev.violation()
 
 
 def nondominated(F: np.ndarray, tol: float | np.ndarray = 0.0) -> np.ndarray:

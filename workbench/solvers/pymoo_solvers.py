@@ -6,7 +6,7 @@ population in one ``problem.evaluate`` call), one budget termination
 only builds its pymoo algorithm from the validated options.
 
 pymoo sees ``F = sign * F`` (it minimises) and the inequality rows
-``[G - FEAS_TOL, |H| - FEAS_TOL, domain]`` so that its idea of feasibility is
+``[G - tol, |H| - tol, domain]`` (``tol`` = ``FEASIBILITY_TOL``) so that its idea of feasibility is
 :func:`workbench.solvers.history.violation`'s.
 """
 
@@ -27,11 +27,11 @@ from pymoo.operators.crossover.sbx import SBX
 from pymoo.operators.mutation.pm import PM
 from pymoo.optimize import minimize
 
-from workbench.problems.base import Problem
+from workbench.problems.base import FEASIBILITY_TOL, Problem
 from workbench.result import Result
 from workbench.solvers.base import Option, SolverPreset, make_result, register, resolve_options
 from workbench.solvers.certificate import kkt
-from workbench.solvers.history import FEAS_TOL, Recorder, violation
+from workbench.solvers.history import Recorder, violation
 
 
 class PymooProblem(_PymooBase):
@@ -48,7 +48,7 @@ class PymooProblem(_PymooBase):
     def _evaluate(self, X: np.ndarray, out: dict[str, Any], *args: Any, **kwargs: Any) -> None:
         ev = self.problem.evaluate(X)
         out["F"] = ev.F * self.problem.sign
-        out["G"] = np.column_stack([ev.G - FEAS_TOL, np.abs(ev.H) - FEAS_TOL, ev.domain])
+        out["G"] = np.column_stack([ev.G - FEASIBILITY_TOL, np.abs(ev.H) - FEASIBILITY_TOL, ev.domain])
         self.recorder.observe(X, ev.F, violation(ev))
 
 
