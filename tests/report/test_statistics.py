@@ -142,7 +142,9 @@ def test_normalised_hypervolume_and_gap():
     In minimisation space, normalised by ideal (0, 0) and nadir (1, 1), the
     reference front is (0, 1), (0.5, 0.5), (1, 0) and NSGA-II's (0.5, 0.5).
     With the reference point (1.1, 1.1):
-    HV_ref = 0.5 * 0.1 + 0.5 * 0.6 + 0.1 * 1.1 = 0.46, HV = 0.6 * 0.6 = 0.36.
+    HV(ipopt points) = 0.5 * 0.1 + 0.5 * 0.6 + 0.1 * 1.1 = 0.46, HV = 0.6 * 0.6 = 0.36.
+    The exact front is the continuous line through the sweep's points:
+    HV_ref = 1.1 * 1.1 - integral_0^1 (1 - f) df = 0.71.
     """
     def raw(points):  # f = 10 m1 + 2, g = 3 - m2
         return [(10 * m1 + 2, 3 - m2) for m1, m2 in points]
@@ -153,14 +155,30 @@ def test_normalised_hypervolume_and_gap():
                front_run("nsga2", 1, [])]
     assert run_hypervolumes(p, results) == pytest.approx([0.46, 0.36, None])
     rows = run_table(p, results)
-    assert rows[1]["hv_gap"] == pytest.approx((0.46 - 0.36) / 0.46)
-    assert rows[0]["hv_gap"] == 0.0 and rows[2]["hv_gap"] is None
+    assert rows[1]["hv_gap"] == pytest.approx((0.71 - 0.36) / 0.71)
+    assert rows[0]["hv_gap"] == pytest.approx((0.71 - 0.46) / 0.71) and rows[2]["hv_gap"] is None
     assert [r["front_size"] for r in rows] == [3, 1, 0]
     ipopt, nsga2 = comparison_table(p, results)
     assert nsga2["n_runs"] == 2 and nsga2["n_feasible"] == 1
     assert nsga2["hv_median"] == pytest.approx(0.36)
-    assert nsga2["hv_gap_median"] == pytest.approx(0.1 / 0.46)
+    assert nsga2["hv_gap_median"] == pytest.approx(0.35 / 0.71)
     assert ipopt["hv_best"] == pytest.approx(0.46)
     # without a reference solver there is no gap
     other = comparison_table(p, results, reference_solver="slsqp")
     assert other[1]["hv_gap_median"] is None
+
+
+def test_continuous_hypervolume_of_a_sampled_curve_converges_to_the_integral():
+    # front f2 = (1 - f1)^2 on [0, 1], reference (1.1, 1.1):
+    # HV = 1.1 * 1.1 - integral_0^1 (1 - f)^2 df = 1.21 - 1/3
+    exact = 1.21 - 1.0 / 3.0
+    from workbench.report.statistics import continuous_hypervolume, hypervolume
+
+    f1 = np.linspace(0.0, 1.0, 21)
+    pts = np.column_stack([f1, (1 - f1) ** 2])
+    ref = np.array([1.1, 1.1])
+    assert continuous_hypervolume(pts, ref) == pytest.approx(exact, rel=1e-9)  # PCHIP is exact-ish here
+    dense = np.linspace(0.0, 1.0, 2001)
+    dense_pts = np.column_stack([dense, (1 - dense) ** 2])
+    assert hypervolume(dense_pts, ref) < exact  # any finite set stays below the curve
+    assert continuous_hypervolume(dense_pts, ref) == pytest.approx(exact, rel=1e-6)

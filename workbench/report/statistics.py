@@ -14,8 +14,12 @@ Several objectives
     the hypervolume is measured in that space against one reference point,
     1.1 in every coordinate (10 % beyond the worst value of all fronts). The
     *hypervolume gap* of a run is ``(HV_ref - HV_run) / HV_ref`` where
-    ``HV_ref`` is the best hypervolume of the reference solver (the gradient
-    ε-constraint sweep, ``"ipopt"`` by default).
+    ``HV_ref`` is the hypervolume of the *exact* front found by the reference
+    solver (the gradient ε-constraint sweep, ``"ipopt"`` by default). With two
+    objectives the exact front is the continuous curve through the sweep's
+    points (monotone cubic interpolation, :func:`continuous_hypervolume`), so
+    any finite set of points, the sweep's own included, has a gap >= 0; with
+    more objectives it is the sweep's points themselves.
 
 ``docs/reports.md`` defines every statistic in the same words.
 
@@ -131,6 +135,28 @@ def hypervolume(points: np.ndarray, reference: np.ndarray) -> float:
     return float(HV(ref_point=reference)(inside))
 
 
+def continuous_hypervolume(points: np.ndarray, reference: np.ndarray) -> float:
+    """Hypervolume under the continuous 2-D front through ``points`` (minimisation).
+
+    The front is the monotone cubic (PCHIP) curve through the non-dominated
+    points sorted by the first objective; the area between it and the reference
+    is integrated exactly. It is the limit of :func:`hypervolume` as the points
+    fill the curve, so it bounds the hypervolume of any set on the curve.
+    """
+    from scipy.interpolate import PchipInterpolator
+
+    P = np.atleast_2d(np.asarray(points, dtype=float))
+    P = P[(P < reference).all(axis=1)]
+    P = P[np.argsort(P[:, 0], kind="stable")]
+    P = P[np.r_[True, np.diff(P[:, 0]) > 0]]  # one point per first-objective value
+    P = P[np.r_[True, np.diff(np.minimum.accumulate(P[:, 1])) < 0]]  # strictly improving
+    if len(P) < 2:
+        return hypervolume(P, reference)
+    curve = PchipInterpolator(P[:, 0], P[:, 1])
+    area = (reference[1] * (P[-1, 0] - P[0, 0])) - float(curve.integrate(P[0, 0], P[-1, 0]))
+    return float(area + (reference[0] - P[-1, 0]) * (reference[1] - P[-1, 1]))
+
+
 def normalised_fronts(problem: Problem, results: Sequence[Result]) -> list[np.ndarray]:
     """Each run's front in minimisation sense, scaled by the common ideal and nadir points.
 
@@ -168,8 +194,7 @@ def run_table(problem: Problem, results: Sequence[Result], rtol: float = RTOL,
              "message": r.message} for r in results]
     if problem.n_obj > 1:
         hvs = run_hypervolumes(problem, results)
-        ref = [hv for r, hv in zip(results, hvs) if r.solver == reference_solver and hv is not None]
-        hv_ref = max(ref) if ref else None
+        hv_ref = _reference_hypervolume(problem, results, hvs, reference_solver)
         for row, r, hv in zip(rows, results, hvs):
             gap = (hv_ref - hv) / hv_ref if hv is not None and hv_ref else None
             row.update(feasible=hv is not None, hypervolume=hv, hv_gap=gap,
@@ -184,6 +209,20 @@ def run_table(problem: Problem, results: Sequence[Result], rtol: float = RTOL,
                    evaluations_to_target=evaluations_to_target(r, target, sense, rtol)
                    if success else None)
     return rows
+
+
+def _reference_hypervolume(problem: Problem, results: Sequence[Result], hvs: list[float | None],
+                           reference_solver: str) -> float | None:
+    """HV of the exact front: the reference solver's best front, made continuous in 2-D."""
+    ref = [(hv, i) for i, (r, hv) in enumerate(zip(results, hvs))
+           if r.solver == reference_solver and hv is not None]
+    if not ref:
+        return None
+    best = max(ref)[1]
+    if problem.n_obj != 2:
+        return max(ref)[0]
+    F = normalised_fronts(problem, results)[best]
+    return continuous_hypervolume(F, np.full(2, REFERENCE_MARGIN))
 
 
 def _median(values: Sequence[float | None]) -> float | None:
