@@ -1,16 +1,10 @@
-"""Fixtures for report tests: a headless browser that checks pages, and a toy problem.
+"""Fixtures for report tests: a toy problem with fabricated, consistent results.
 
-The browser part (``browser``, ``check_page``) depends on nothing in this
-directory, so it can move to ``tests/conftest.py`` unchanged when other test
-packages need it.
+The headless-browser fixtures (``browser``, ``check_page``) are in
+``tests/conftest.py``.
 """
 
 from __future__ import annotations
-
-import shutil
-from collections.abc import Callable, Iterator
-from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pytest
@@ -19,79 +13,6 @@ from workbench.problems.base import Constraint, Family, Objective, Output, Param
 from workbench.report.plots import transmissibility_svg
 from workbench.result import Result
 from workbench.solvers.base import SolverPreset, make_result
-
-# ------------------------------------------------------------------- browser
-CHROMIUM_ARGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic",
-                 "--no-first-run", "--disable-background-networking",
-                 "--disable-component-update", "--disable-sync"]
-LAPTOP = {"width": 1366, "height": 768}
-
-# After every <details> is opened: images that did not decode, inline SVGs
-# with an empty box, and whether the page overflows the viewport sideways.
-_PAGE_PROBE = """() => {
-  document.querySelectorAll('details').forEach(d => { d.open = true; });
-  const img = [...document.images].filter(i => !(i.complete && i.naturalWidth > 0)).map(i => i.src);
-  const svg = [...document.querySelectorAll('svg')].map((s, k) => [k, s.getBoundingClientRect()])
-    .filter(([, r]) => !(r.width > 0 && r.height > 0)).map(([k]) => k);
-  return {brokenImages: img, emptySvgs: svg, nSvgs: document.querySelectorAll('svg').length,
-          overflow: document.documentElement.scrollWidth - window.innerWidth,
-          text: document.body.innerText};
-}"""
-
-
-@pytest.fixture(scope="session")
-def browser() -> Iterator[Any]:
-    """Headless Chromium (Debian's ``chromium``) driven by Playwright, one per session."""
-    executable = shutil.which("chromium") or "/usr/bin/chromium"
-    if not Path(executable).exists():
-        pytest.fail("chromium not found on PATH or at /usr/bin/chromium: the browser tests need "
-                    "it (`make` installs it; on Debian: apt-get install chromium)", pytrace=False)
-    try:
-        from playwright.sync_api import sync_playwright
-    except ImportError as exc:
-        pytest.fail(f"playwright is not installed ({exc}): pip install -e '.[dev]'", pytrace=False)
-    with sync_playwright() as p:
-        instance = p.chromium.launch(executable_path=executable, args=CHROMIUM_ARGS)
-        yield instance
-        instance.close()
-
-
-@pytest.fixture
-def check_page(browser: Any, tmp_path: Path) -> Iterator[Callable[[Path], dict[str, Any]]]:
-    """Open a local HTML file, fail on anything broken, save a full-page screenshot.
-
-    Returns a function ``check(path) -> probe``; it fails the test on a console
-    error, a page error, a request that leaves the machine, a broken image, an
-    empty inline SVG or sideways overflow at laptop width, and returns the
-    probe: ``text`` (the visible text with every ``<details>`` open),
-    ``nSvgs``, ``screenshot`` (the PNG path under ``tmp_path``).
-    """
-    contexts = []
-
-    def check(path: Path) -> dict[str, Any]:
-        context = browser.new_context(viewport=LAPTOP)
-        contexts.append(context)
-        page = context.new_page()
-        problems: list[str] = []
-        page.on("console", lambda m: problems.append(f"console {m.type}: {m.text}")
-                if m.type == "error" else None)
-        page.on("pageerror", lambda e: problems.append(f"page error: {e}"))
-        page.on("requestfailed", lambda r: problems.append(f"request failed: {r.url}"))
-        page.on("request", lambda r: None if r.url.startswith(("file:", "data:", "about:"))
-                else problems.append(f"network request: {r.url}"))
-        page.goto(Path(path).resolve().as_uri(), wait_until="load")
-        probe = page.evaluate(_PAGE_PROBE)
-        probe["screenshot"] = tmp_path / f"{Path(path).parent.name}.png"
-        page.screenshot(path=probe["screenshot"], full_page=True)
-        assert not problems, problems
-        assert not probe["brokenImages"], f"broken images: {probe['brokenImages']}"
-        assert not probe["emptySvgs"], f"inline SVGs with an empty box: {probe['emptySvgs']}"
-        assert probe["overflow"] <= 0, f"page overflows the viewport by {probe['overflow']} px"
-        return probe
-
-    yield check
-    for context in contexts:
-        context.close()
 
 
 # --------------------------------------------------------------- toy problem

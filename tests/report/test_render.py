@@ -86,7 +86,7 @@ def test_comparison_tables(single_problem, single_results, presets, tmp_path: Pa
 def test_multi_objective_reports(multi_problem, multi_results, presets, tmp_path: Path):
     html = render_comparison(multi_problem, multi_results, tmp_path / "cmp", presets).read_text()
     table = section(html, "comparison")
-    assert "HV gap" in table and "eps-ipopt</strong> (gradient ε-constraint sweep)" in table
+    assert "HV gap" in table and "eps-ipopt</strong>'s gradient ε-constraint sweep" in table
     assert table.count("<svg") == 2  # convergence and Pareto fronts
     assert "Median feasible-front hypervolume vs model evaluations; band" in table
     assert "Pareto front (21 points)" in section(html, "solution")
