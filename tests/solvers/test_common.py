@@ -25,12 +25,13 @@ def test_every_registered_algorithm_is_covered_here():
         "pymoo.nsga2", "casadi.ipopt"}
 
 
-@pytest.mark.parametrize("algorithm", sorted(SMALL))
-@pytest.mark.parametrize("problem_name", ["circle", "biobjective"])
+CASES = [(a, "circle") for a in sorted(SMALL)] + [
+    (a, "biobjective") for a in sorted(SMALL) if ALGORITHMS[a][2]]
+
+
+@pytest.mark.parametrize(("algorithm", "problem_name"), CASES)
 def test_same_seed_same_result_bit_for_bit(request, algorithm, problem_name):
     problem = request.getfixturevalue(problem_name)
-    if problem.n_obj > 1 and not ALGORITHMS[algorithm][2]:
-        pytest.skip("single-objective solver")
     a, b = solve(problem, small(algorithm), 7), solve(problem, small(algorithm), 7)
     assert a.x == b.x and a.objectives == b.objectives and a.history == b.history
     assert a.pareto == b.pareto and a.n_evaluations == b.n_evaluations
