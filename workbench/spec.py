@@ -219,6 +219,17 @@ def _read_toml(path: Path) -> dict[str, Any]:
         raise SpecError(path, "", f"TOML syntax error: {exc}") from None
 
 
+Shape = typing.TypeVar("Shape", bound=BaseModel)
+
+
+def _read_shaped(path: Path, model: type[Shape]) -> Shape:
+    """Read a TOML file and check its shape against a pydantic model."""
+    try:
+        return model.model_validate(_read_toml(path))
+    except ValidationError as exc:
+        raise _pydantic_error(path, exc, model) from None
+
+
 def resolve(name_or_path: str | Path, folder: str) -> Path:
     """A path as given, else ``folder/NAME.toml`` under the working directory or the repo."""
     p = Path(name_or_path)
@@ -235,11 +246,7 @@ def resolve(name_or_path: str | Path, folder: str) -> Path:
 def load_spec(path: str | Path) -> Spec:
     """Read and validate a problem spec (see ``docs/spec.md``)."""
     path = resolve(path, "problems")
-    raw = _read_toml(path)
-    try:
-        shape = SpecFile.model_validate(raw)
-    except ValidationError as exc:
-        raise _pydantic_error(path, exc, SpecFile) from None
+    shape = _read_shaped(path, SpecFile)
     if shape.family not in FAMILIES:
         raise SpecError(path, "family", f"unknown problem family {shape.family!r}; "
                                         f"{did_you_mean(shape.family, FAMILIES)}")
@@ -356,11 +363,7 @@ def load_preset(name_or_path: str | Path) -> SolverPreset:
     if not path.exists() and path.suffix != ".toml":
         raise SpecError(path, "", f"no solver preset {str(name_or_path)!r}; "
                                   f"{did_you_mean(str(name_or_path), preset_names())}")
-    raw = _read_toml(path)
-    try:
-        shape = PresetFile.model_validate(raw)
-    except ValidationError as exc:
-        raise _pydantic_error(path, exc, PresetFile) from None
+    shape = _read_shaped(path, PresetFile)
     if shape.algorithm not in ALGORITHMS:
         raise SpecError(path, "algorithm", f"unknown algorithm {shape.algorithm!r}; "
                                            f"{did_you_mean(shape.algorithm, ALGORITHMS)}")

@@ -258,11 +258,7 @@ def convergence_svg(histories: Mapping[str, Sequence[Sequence[Sequence[float]]]]
         ax.axhline(target, color="#555555", linestyle="--", linewidth=0.9, label=target_label)
     ax.set_xlabel("model evaluations")
     ax.set_ylabel(ylabel)
-    if ax.get_legend_handles_labels()[0]:
-        ax.legend(frameon=False, fontsize=8)
-    else:
-        ax.text(0.5, 0.5, "no feasible history recorded", transform=ax.transAxes,
-                ha="center", va="center", color="#777777")
+    _legend_or_note(ax, "no feasible history recorded")
     return _to_svg(fig)
 
 
@@ -315,9 +311,13 @@ def pareto_svg(fronts: Mapping[str, Sequence[np.ndarray]], *, xlabel: str, ylabe
                 ax.plot(x, y, ".", color=color, markersize=2.5, alpha=0.4, zorder=3)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
+    _legend_or_note(ax, "no Pareto front recorded")
+    return _to_svg(fig)
+
+
+def _legend_or_note(ax: Axes, note: str) -> None:
+    """A legend when something was drawn, else ``note`` in the middle of the axes."""
     if ax.get_legend_handles_labels()[0]:
         ax.legend(frameon=False, fontsize=8)
     else:
-        ax.text(0.5, 0.5, "no Pareto front recorded", transform=ax.transAxes,
-                ha="center", va="center", color="#777777")
-    return _to_svg(fig)
+        ax.text(0.5, 0.5, note, transform=ax.transAxes, ha="center", va="center", color="#777777")
