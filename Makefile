@@ -3,14 +3,18 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-$(shell cat requirements.lock pyproject.toml | sha256sum | cut -c1-12)
+PIP    := $(BIN)/python -m pip install --quiet --disable-pip-version-check
+QUIET  := 2>&1 | { grep -v "^WARNING: Location 'file:" || true; }  # this machine's local-index noise
+SHELL  := bash
+.SHELLFLAGS := -o pipefail -c
 export PYTHONHASHSEED := 0
 
 .PHONY: demo test test-slow bench lint browser clean
 
 $(STAMP): requirements.lock pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r requirements.lock
-	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	$(PIP) -r requirements.lock $(QUIET)
+	$(PIP) --no-deps --no-build-isolation -e . $(QUIET)
 	rm -f $(VENV)/.installed-* && touch $@
 
 # Debian's chromium for the headless-browser tests (playwright drives it; no browser download).

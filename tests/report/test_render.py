@@ -104,3 +104,12 @@ def test_comparison_shows_the_best_run(single_problem, single_results, tmp_path:
     ga_worst, slsqp_second = single_results[4], single_results[1]  # 0.6466 and 0.625
     html = render_comparison(single_problem, [ga_worst, slsqp_second], tmp_path).read_text()
     assert "<strong>slsqp</strong>, seed 1" in section(html, "solution")
+
+
+def test_a_certified_optimum_is_shown_over_a_tie_inside_the_tolerance(single_problem, single_results,
+                                                                      tmp_path: Path):
+    slsqp = single_results[0]  # status optimal, value 0.625, KKT residual 3e-10
+    # a metaheuristic run "better" by 1e-9 (the feasibility slack), no certificate
+    ga = replace(single_results[2], objectives={"distance": 0.625 - 1e-9}, status="feasible")
+    html = render_comparison(single_problem, [ga, slsqp], tmp_path).read_text()
+    assert "<strong>slsqp</strong>, seed 0" in section(html, "solution")

@@ -10,6 +10,7 @@ page needs no network, no JavaScript and no file beside it.
 from __future__ import annotations
 
 import datetime as dt
+import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -329,9 +330,12 @@ def _best_run(problem: Problem, results: Sequence[Result], runs: Sequence[dict[s
               reference: str) -> Result | None:
     """The run whose solution the comparison shows.
 
-    Single objective: the first run with the best feasible objective (the best
-    known value). Several: the reference solver's best-hypervolume run, else
-    the best-hypervolume run.
+    Single objective: among the successful runs (within the success tolerance
+    of the best known value), a certified one (status ``optimal``, smallest KKT
+    residual) if any, else the run with the best feasible objective — so a
+    metaheuristic that ties the optimum inside the feasibility tolerance does
+    not hide the proven point. Several: the reference solver's
+    best-hypervolume run, else the best-hypervolume run.
     """
     feasible = [i for i, row in enumerate(runs) if row["feasible"]]
     if not feasible:
@@ -341,6 +345,9 @@ def _best_run(problem: Problem, results: Sequence[Result], runs: Sequence[dict[s
     else:
         sign = problem.objectives[0].sign
         best = max(feasible, key=lambda i: -sign * runs[i]["objective"])
+        certified = [i for i in feasible if runs[i]["success"] and results[i].status == "optimal"]
+        if certified:
+            best = min(certified, key=lambda i: results[i].certificate.get("kkt_residual", math.inf))
     return results[best]
 
 
