@@ -77,3 +77,23 @@ def test_compare_killed_with_sigkill_resumes_to_the_same_results(tmp_path):
     with Store(db) as a, Store(clean / "results.sqlite") as b:
         assert sorted(map(_comparable, a.results())) == sorted(map(_comparable, b.results()))
     assert (out / "index.html").exists()
+
+
+def test_ctrl_c_stops_a_compare_with_one_line_and_keeps_finished_runs(tmp_path):
+    spec_path = _small_spec(tmp_path, budget=1500, repeats=10)
+    out = tmp_path / "interrupted"
+    proc = subprocess.Popen(  # a terminal's Ctrl-C: SIGINT to the whole foreground process group
+        [WORKBENCH, "compare", str(spec_path), "--workers", "2", "--out", str(out)], cwd=REPO,
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    deadline = time.monotonic() + 240
+    while len(_rows(out / "results.sqlite")) < 2 and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130
+    assert "Traceback" not in err
+    stored = len(_rows(out / "results.sqlite"))
+    assert err.strip().splitlines() == [
+        f"interrupted: {stored} of 20 runs stored in {out / 'results.sqlite'}; "
+        "run the same command again to finish"]

@@ -11,6 +11,7 @@ method.
 from __future__ import annotations
 
 import multiprocessing
+import signal
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -68,7 +69,7 @@ class ProcessExecutor:
         if not runs:
             return
         ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(self.workers, mp_context=ctx) as pool:
+        with ProcessPoolExecutor(self.workers, mp_context=ctx, initializer=_ignore_interrupts) as pool:
             futures = [pool.submit(fn, run) for run in runs]
             try:
                 for fut in as_completed(futures):
@@ -76,6 +77,11 @@ class ProcessExecutor:
             finally:  # Ctrl-C or an error: drop what has not started
                 for fut in futures:
                     fut.cancel()
+
+
+def _ignore_interrupts() -> None:
+    """Workers leave Ctrl-C to the driver, which stops the study and says how to resume it."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def missing(runs: list[Run], store: Store) -> list[Run]:
