@@ -9,6 +9,8 @@ import subprocess
 import time
 from pathlib import Path
 
+import psutil
+
 from tests.conftest import REPO, WORKBENCH
 from workbench import study
 from workbench.spec import load_preset, load_spec
@@ -60,8 +62,12 @@ def test_compare_killed_with_sigkill_resumes_to_the_same_results(tmp_path):
     while len(_rows(db)) < 3 and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
     assert proc.poll() is None, "the study finished before it could be killed; make it longer"
+    workers = psutil.Process(proc.pid).children(recursive=True)
+    assert workers, "compare --workers 2 runs in worker processes"
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
+    _, alive = psutil.wait_procs(workers, timeout=20)
+    assert not alive, f"workers outlived their killed driver: {alive}"
     stored = len(_rows(db))
     assert 3 <= stored < 12
 

@@ -11,7 +11,10 @@ method.
 from __future__ import annotations
 
 import multiprocessing
+import os
 import signal
+import threading
+import time
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -69,7 +72,7 @@ class ProcessExecutor:
         if not runs:
             return
         ctx = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(self.workers, mp_context=ctx, initializer=_ignore_interrupts) as pool:
+        with ProcessPoolExecutor(self.workers, mp_context=ctx, initializer=_worker_init) as pool:
             futures = [pool.submit(fn, run) for run in runs]
             try:
                 for fut in as_completed(futures):
@@ -79,9 +82,21 @@ class ProcessExecutor:
                     fut.cancel()
 
 
-def _ignore_interrupts() -> None:
-    """Workers leave Ctrl-C to the driver, which stops the study and says how to resume it."""
+def _worker_init() -> None:
+    """Leave Ctrl-C to the driver, and exit when the driver is gone (``kill -9``).
+
+    The driver stops the study on Ctrl-C and says how to resume it. A worker
+    whose driver was killed would otherwise wait on its task queue for ever.
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    driver = os.getppid()
+
+    def watch() -> None:
+        while os.getppid() == driver:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="driver-watch", daemon=True).start()
 
 
 def missing(runs: list[Run], store: Store) -> list[Run]:
