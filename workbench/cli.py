@@ -189,6 +189,10 @@ def cmd_run(args: argparse.Namespace) -> int:
            + [(k, v, problem.family.output(k).unit) for k, v in result.objectives.items()]
            + [(f"{k} (active)" if c["active"] else k, c["value"], c["unit"])
               for k, c in result.constraints.items()]
+           + [(f"{o.name} on the front (min … max)",
+               f"{_fmt(min(v))} … {_fmt(max(v))} ({len(v)} points)", o.unit)
+              for o in problem.objectives if result.pareto
+              for v in [[p["objectives"][o.name] for p in result.pareto]]]
            + [("evaluations", result.n_evaluations, ""), ("wall time", result.wall_time_s, "s")])
     if result.message:
         print(result.message)
