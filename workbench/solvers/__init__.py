@@ -49,5 +49,13 @@ def solve(problem: Problem, preset: SolverPreset, seed: int) -> Result:
     return result
 
 
-# The adapters register themselves on import; keep these last (they import the names above).
-from workbench.solvers import nlp, pymoo_solvers  # noqa: E402, F401
+def _import_adapters() -> None:
+    """Import every module of this package: adapters register themselves on import."""
+    import importlib
+    import pkgutil
+
+    for info in pkgutil.iter_modules(__path__):
+        importlib.import_module(f"{__name__}.{info.name}")
+
+
+_import_adapters()
