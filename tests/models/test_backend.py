@@ -151,3 +151,23 @@ def test_matrix_broadcasts_batch_dimensions_and_block_entry_follow():
     assert Ms.shape == (2, 2)
     prod = ca.Function("p", [s], [bk.entry(bk.mtimes(Ms, bk.transpose(Ms)), 0, 0)])
     assert float(prod(2.0)) == 4.0
+
+
+def test_tan_and_arccos_dispatch_give_the_same_numbers():
+    x = np.array([0.3, 0.7])
+    s = ca.SX.sym("s")
+    for ours, ref in ((bk.tan, np.tan), (bk.arccos, np.arccos)):
+        np.testing.assert_allclose(ours(x), ref(x))
+        assert float(ca.Function("f", [s], [ours(s)])(0.7)) == pytest.approx(ref(0.7), rel=1e-15)
+
+
+def test_lift_and_node_column_pair_points_with_nodes_in_both_backends():
+    t, w = bk.gauss_legendre(4, 0.0, 1.0)
+    a = np.array([1.0, 2.0, 3.0])  # three points
+    vals = bk.lift(a) * bk.node_column(t, a) ** 2  # (3, 4): a t^2 at each node
+    assert vals.shape == (3, 4)
+    np.testing.assert_allclose(bk.integrate(vals, w), a / 3, rtol=1e-14)
+    s = ca.MX.sym("s")
+    col = bk.lift(s) * bk.node_column(t, s) ** 2
+    assert col.shape == (4, 1)
+    assert float(ca.Function("f", [s], [bk.integrate(col, w)])(2.0)) == pytest.approx(2 / 3)

@@ -97,6 +97,16 @@ def log(x: Any) -> Any:
     return ca.log(x) if is_symbolic(x) else np.log(x)
 
 
+def tan(x: Any) -> Any:
+    """Elementwise tangent."""
+    return ca.tan(x) if is_symbolic(x) else np.tan(x)
+
+
+def arccos(x: Any) -> Any:
+    """Elementwise inverse cosine (NaN, not an error, outside [-1, 1] for NumPy input)."""
+    return ca.acos(x) if is_symbolic(x) else np.arccos(x)
+
+
 def where(cond: Any, a: Any, b: Any) -> Any:
     """``a`` where ``cond`` holds, else ``b`` (``casadi.if_else`` symbolically)."""
     if is_symbolic(cond, a, b):
@@ -136,6 +146,23 @@ def integrate(f_nodes: Any, weights: np.ndarray) -> Any:
     if is_symbolic(f_nodes):
         return ca.dot(ca.DM(np.asarray(weights, dtype=float)), f_nodes)
     return np.sum(np.asarray(f_nodes) * weights, axis=-1)
+
+
+def lift(x: Any) -> Any:
+    """A point quantity made to combine with values at quadrature nodes.
+
+    NumPy: ``x[..., None]``, so batch dimensions lead and nodes follow.
+    CasADi: unchanged (a scalar broadcasts over a node column).
+    """
+    return x if is_symbolic(x) else np.asarray(x, dtype=float)[..., None]
+
+
+def node_column(nodes: np.ndarray, *like: Any) -> Any:
+    """Fixed node values in the layout of :func:`integrate`.
+
+    A ``casadi.DM`` column if any of ``like`` is symbolic, else the 1-D array.
+    """
+    return ca.DM(np.asarray(nodes, dtype=float)) if is_symbolic(*like) else np.asarray(nodes)
 
 
 def newton(residual: Callable[[Any], Any], derivative: Callable[[Any], Any], x0: Any,
