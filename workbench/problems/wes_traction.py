@@ -1,0 +1,108 @@
+"""Single-tyre traction by the WES (cone-index) approach.
+
+Book Sec. 3.1.2–3.1.3: mobility numbers (Eq. 3.33, 3.37, 3.40, Brixius wheel
+numeric corrected), thrust coefficients (Eq. 3.42), the motion-resistance
+relation of each model (Eq. 3.33, 3.38, Brixius 1987), net traction and
+tractive efficiency; the Taghavifar–Mardani rolling-resistance regression
+(Eq. 3.35) is reported alongside. ``workbench.models.traction`` holds the math.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+import numpy as np
+
+from workbench.models import rolling_resistance as rr
+from workbench.models import traction
+from workbench.problems.base import Family, Output, Parameter
+
+
+def positivity(values: Mapping[str, Any], names: Iterable[str], n: int,
+               violation: np.ndarray | None = None,
+               reasons: list[str | None] | None = None) -> tuple[np.ndarray, list[str | None]]:
+    """Domain violation and reasons for parameters that must be > 0 (shared by the traction families)."""
+    violation = np.zeros(n) if violation is None else violation
+    reasons = [None] * n if reasons is None else reasons
+    for name in names:
+        v = np.broadcast_to(np.asarray(values[name], dtype=float), (n,))
+        bad = v <= 0
+        violation = violation + np.where(bad, 1.0 - np.minimum(v, 0.0), 0.0)
+        for i in np.flatnonzero(bad):
+            reasons[i] = reasons[i] or f"{name} = {v[i]:g} must be > 0"
+    return violation, reasons
+
+
+def flag(violation: np.ndarray, reasons: list[str | None], bad: np.ndarray, amount: np.ndarray,
+         message: str) -> np.ndarray:
+    """Add ``amount`` (>= 0) to the violation where ``bad`` holds, with ``message`` as the reason."""
+    for i in np.flatnonzero(bad):
+        reasons[i] = reasons[i] or message
+    return violation + np.where(bad, np.abs(amount) + 1e-3, 0.0)
+
+
+TYRE_PARAMETERS = ("tyre_width", "tyre_diameter", "section_height", "deflection")
+
+
+class WesTraction(Family):
+    name = "wes_traction"
+    description = "One tyre on soft soil by the WES cone-index approach: traction, resistance, efficiency"
+    equations = ("Eq. 3.33, 3.35, 3.37, 3.38, 3.40 (Brixius B_n corrected), 3.41, 3.42; "
+                 "Brixius (1987) motion resistance")
+    parameters = (
+        Parameter("wheel_load", 3500.0, "N", "vertical wheel load W"),
+        Parameter("slip", 0.15, "", "longitudinal slip s (fraction), Eq. 3.48"),
+        Parameter("tyre_width", 0.22, "m", "tyre section width b"),
+        Parameter("tyre_diameter", 0.82, "m", "overall unloaded tyre diameter d"),
+        Parameter("section_height", 0.143, "m", "tyre section height h"),
+        Parameter("deflection", 0.02, "m", "tyre deflection δ under load"),
+        Parameter("cone_index", 600e3, "Pa", "soil cone index CI"),
+        Parameter("inflation_pressure", 131e3, "Pa",
+                  "tyre inflation pressure P (used by the Eq. 3.35 regression only)"),
+        Parameter("speed", 0.5, "m/s", "forward speed V (used by the Eq. 3.35 regression only)"),
+        Parameter("model", "brixius", "", "thrust model of Eq. 3.42 with its motion resistance",
+                  traction.THRUST_MODELS),
+    )
+    outputs = (
+        Output("net_traction_coefficient", "", "NT/W = GT/W - MR/W (drawbar pull coefficient)"),
+        Output("gross_traction_coefficient", "", "GT/W, thrust coefficient μ of Eq. 3.42"),
+        Output("motion_resistance_coefficient", "", "MR/W of the chosen model"),
+        Output("drawbar_pull", "N", "net traction NT = (NT/W) W"),
+        Output("gross_traction", "N", "gross traction GT = μ W"),
+        Output("motion_resistance", "N", "motion resistance MR = (MR/W) W"),
+        Output("tractive_efficiency", "", "TE = (NT/W)/(GT/W) (1 - s)"),
+        Output("mobility_number", "", "B_n (Brixius), c_n (Wismer–Luth) or N_CI (Dwyer)"),
+        Output("rolling_resistance_regression", "N",
+               "Taghavifar–Mardani soil-bin regression RR(W, P, V), Eq. 3.35"),
+    )
+
+    def model(self, values: Mapping[str, Any]) -> dict[str, Any]:
+        load = values["wheel_load"]
+        out = traction.wes_traction(values["model"], load, values["slip"], values["tyre_width"],
+                                    values["tyre_diameter"], values["section_height"],
+                                    values["deflection"], values["cone_index"])
+        return {
+            **out,
+            "drawbar_pull": out["net_traction_coefficient"] * load,
+            "gross_traction": out["gross_traction_coefficient"] * load,
+            "motion_resistance": out["motion_resistance_coefficient"] * load,
+            "rolling_resistance_regression": rr.taghavifar_mardani_rolling_resistance(
+                load, values["inflation_pressure"], values["speed"]),
+        }
+
+    def domain(self, values: Mapping[str, Any], n: int) -> tuple[np.ndarray, list[str | None]]:
+        violation, reasons = positivity(values, ("wheel_load", *TYRE_PARAMETERS, "cone_index"), n)
+        slip = np.broadcast_to(np.asarray(values["slip"], dtype=float), (n,))
+        violation = flag(violation, reasons, (slip < 0) | (slip >= 1), np.where(slip < 0, slip, slip - 1),
+                         "slip must be in [0, 1) for a driven wheel")
+        ratio = np.broadcast_to(np.asarray(values["deflection"], dtype=float)
+                                / np.asarray(values["section_height"], dtype=float), (n,))
+        violation = flag(violation, reasons, ratio >= 1, ratio - 1,
+                         "deflection must be smaller than the section height")
+        if violation.any():
+            return violation, reasons
+        with np.errstate(all="ignore"):
+            gross = np.broadcast_to(self.model(values)["gross_traction_coefficient"], (n,))
+        return flag(violation, reasons, ~(gross > 0), np.nan_to_num(gross),
+                    "gross traction coefficient <= 0: the model's mobility number is too low"), reasons
