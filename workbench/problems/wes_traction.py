@@ -36,10 +36,11 @@ def positivity(values: Mapping[str, Any], names: Iterable[str], n: int,
 
 def flag(violation: np.ndarray, reasons: list[str | None], bad: np.ndarray, amount: np.ndarray,
          message: str) -> np.ndarray:
-    """Add ``amount`` (>= 0) to the violation where ``bad`` holds, with ``message`` as the reason."""
+    """Add ``|amount|`` (capped, non-finite counted as 1) to the violation where ``bad`` holds."""
     for i in np.flatnonzero(bad):
         reasons[i] = reasons[i] or message
-    return violation + np.where(bad, np.abs(amount) + 1e-3, 0.0)
+    size = np.minimum(np.nan_to_num(np.abs(amount), nan=1.0, posinf=1.0), 1e6)
+    return violation + np.where(bad, size + 1e-3, 0.0)
 
 
 TYRE_PARAMETERS = ("tyre_width", "tyre_diameter", "section_height", "deflection")
@@ -100,9 +101,7 @@ class WesTraction(Family):
                                 / np.asarray(values["section_height"], dtype=float), (n,))
         violation = flag(violation, reasons, ratio >= 1, ratio - 1,
                          "deflection must be smaller than the section height")
-        if violation.any():
-            return violation, reasons
         with np.errstate(all="ignore"):
             gross = np.broadcast_to(self.model(values)["gross_traction_coefficient"], (n,))
-        return flag(violation, reasons, ~(gross > 0), np.nan_to_num(gross),
+        return flag(violation, reasons, ~(gross > 0), gross,
                     "gross traction coefficient <= 0: the model's mobility number is too low"), reasons
