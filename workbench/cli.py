@@ -208,11 +208,16 @@ def cmd_compare(args: argparse.Namespace) -> int:
     repeats = args.repeats or (spec.study.repeats if spec.study else 30)
     first = spec.study.first_seed if spec.study else 0
     return compare(spec, _presets(spec, [n.strip() for n in names]), list(range(first, first + repeats)),
-                   _report_dir(spec, args.out, "comparison"), args.workers)
+                   _report_dir(spec, args.out, "comparison"), args.workers, args.scheduler)
 
 
-def compare(spec: Spec, presets: list[SolverPreset], seeds: list[int], out: Path, workers: int) -> int:
-    """Run every preset x seed into ``out/results.sqlite`` and write ``out/index.html``."""
+def compare(spec: Spec, presets: list[SolverPreset], seeds: list[int], out: Path, workers: int,
+            scheduler: str | None = None) -> int:
+    """Run every preset x seed into ``out/results.sqlite`` and write ``out/index.html``.
+
+    The runs go to ``workers`` local processes, or to the Dask cluster whose
+    scheduler is at ``scheduler`` (``tcp://HOST:PORT``) when one is given.
+    """
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     from workbench import study
@@ -221,9 +226,8 @@ def compare(spec: Spec, presets: list[SolverPreset], seeds: list[int], out: Path
 
     runs = study.plan(spec, presets, seeds)
     out.mkdir(parents=True, exist_ok=True)
-    with Store(out / "results.sqlite") as store:
+    with study.open_executor(workers, scheduler) as executor, Store(out / "results.sqlite") as store:
         todo = study.missing(runs, store)
-        executor = study.ProcessExecutor(workers) if workers > 1 else study.SerialExecutor()
         columns = (TextColumn(f"{spec.name}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
         with Progress(*columns, transient=False) as bar:
             task = bar.add_task("runs", total=len(runs), completed=len(runs) - len(todo))
@@ -290,6 +294,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--solvers", help="comma-separated preset names (default: the spec's [study])")
     p.add_argument("--repeats", type=int, help="seeds per solver (default: the spec's [study], else 30)")
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="local worker processes")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="run on the Dask cluster of this scheduler instead of local processes")
     p.add_argument("--out", help="output directory (default reports/<spec name>/comparison/)")
     p.set_defaults(fn=cmd_compare)
 

@@ -4,8 +4,8 @@
 not hold yet to an executor and stores each result as it comes back. An
 executor is anything with ``map(fn, runs) -> iterator of results`` yielding in
 completion order: :class:`SerialExecutor`, :class:`ProcessExecutor` (the
-default for comparisons) and, for clusters, a Dask executor with the same
-method.
+default for comparisons) and, for clusters, :class:`DaskExecutor`.
+:func:`open_executor` picks one from the command line's options.
 """
 
 from __future__ import annotations
@@ -17,12 +17,13 @@ import threading
 import time
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Protocol
 
 from workbench.result import Result
 from workbench.solvers import SolverPreset, solve
-from workbench.spec import Spec
+from workbench.spec import Spec, SpecError
 from workbench.store import Key, Store
 
 
@@ -97,6 +98,90 @@ def _worker_init() -> None:
         os._exit(1)
 
     threading.Thread(target=watch, name="driver-watch", daemon=True).start()
+
+
+class DaskExecutor:
+    """Runs on a Dask cluster: the workers of the scheduler at ``address``.
+
+    Each run is one task, keyed by its (spec, preset, seed), so the scheduler
+    holds at most one result per run. A task whose worker dies (crash,
+    ``kill -9``, lost connection) is rescheduled by Dask on another worker;
+    after ``distributed.scheduler.allowed-failures`` such deaths (3 by
+    default) it fails with ``KilledWorker``, which ``map`` raises like any
+    failed run. A finished task is released as soon as its result is back, so
+    a worker lost later does not make Dask compute it again. Only the results
+    travel back; the caller stores them.
+
+    Parameters
+    ----------
+    address
+        The scheduler, ``tcp://HOST:PORT`` (what ``dask scheduler`` prints).
+    timeout
+        Seconds to wait for the scheduler before giving up.
+
+    Raises
+    ------
+    SpecError
+        The address is malformed or no scheduler answers within ``timeout``.
+    """
+
+    def __init__(self, address: str, timeout: float = 5.0):
+        from distributed import Client
+        from distributed.comm.addressing import parse_address, parse_host_port
+
+        hint = "start one with `dask scheduler` and pass the tcp://HOST:PORT it prints"
+        try:  # a malformed address would leave a half-made client hanging on exit
+            protocol, location = parse_address(address)
+            host, _ = parse_host_port(location)
+        except ValueError as exc:
+            raise SpecError("--scheduler", address, f"not a scheduler address ({exc}); {hint}") from None
+        if protocol != "tcp" or not host:
+            raise SpecError("--scheduler", address, f"expected tcp://HOST:PORT; {hint}")
+        try:
+            self.client = Client(address, timeout=timeout, set_as_default=False)
+        except OSError as exc:
+            raise SpecError("--scheduler", address, f"no Dask scheduler answered ({exc}); {hint}") from None
+
+    def map(self, fn: Callable[[Run], Result], runs: list[Run]) -> Iterator[Result]:
+        from distributed import as_completed as completed
+
+        if not runs:
+            return
+        futures = [self.client.submit(fn, run, key=_task_key(run)) for run in runs]
+        pending = {fut.key: fut for fut in futures}
+        done = completed(futures, loop=self.client.loop, with_results=True)
+        del futures  # only ``pending`` and ``done`` hold a task until its result is back
+        try:
+            for fut, result in done:  # each task once, from whichever worker finished it
+                del pending[fut.key]
+                fut.release()  # its result is here: a worker lost later must not recompute it
+                yield result
+        finally:  # Ctrl-C or an error: drop what has not finished
+            self.client.cancel(list(pending.values()))
+
+    def close(self) -> None:
+        self.client.close()
+
+
+def _task_key(run: Run) -> str:
+    spec, preset, seed = run.key
+    return f"run-{run.preset.name}-{seed}-{spec[:12]}-{preset[:12]}"
+
+
+@contextmanager
+def open_executor(workers: int = 1, scheduler: str | None = None) -> Iterator[Executor]:
+    """The executor for ``workers`` local processes, or for the Dask ``scheduler`` if given.
+
+    One worker runs serially in this process; a Dask client is closed on exit.
+    """
+    if scheduler is None:
+        yield ProcessExecutor(workers) if workers > 1 else SerialExecutor()
+        return
+    dask = DaskExecutor(scheduler)
+    try:
+        yield dask
+    finally:
+        dask.close()
 
 
 def missing(runs: list[Run], store: Store) -> list[Run]:
