@@ -5,30 +5,19 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from workbench.models import backend as B
 from workbench.models import rolling_resistance as rr
+from workbench.models import terrain
 
 # sandy loam, 15 % moisture (data-and-settings.md, Wong): n, k_c (N/m^(n+1)), k_phi (N/m^(n+2))
 N, KC, KPHI = 0.7, 5.27e3, 1515.04e3
 W, b, d = 3000.0, 0.22, 0.85
 
 
-def test_bekker_resistance_is_eq_3_25_at_the_bekker_sinkage():
-    z0 = rr.bekker_sinkage(W, b, d, N, KC, KPHI)
-    # the sinkage balances Bekker's load integral W = (k_c + b k_phi) sqrt(d) z0^((2n+1)/2) (3-n)/3
-    assert (KC + b * KPHI) * np.sqrt(d) * z0 ** ((2 * N + 1) / 2) * (3 - N) / 3 == pytest.approx(W, rel=1e-12)
-    # Eq. 3.25 by quadrature of the pressure-sinkage law, Eq. 3.24
-    z, w = B.gauss_legendre(40, 0.0, z0)
-    quad = b * B.integrate((KC / b + KPHI) * z ** N, w)
-    assert rr.compaction_resistance_from_sinkage(z0, b, N, KC, KPHI) == pytest.approx(quad, rel=1e-6)
-    assert rr.bekker_compaction_resistance(W, b, d, N, KC, KPHI) == pytest.approx(quad, rel=1e-6)
-
-
 def test_bekker_tyre_resistance_is_eq_3_25_at_the_ground_pressure_sinkage():
     p = 131e3 + 20e3  # inflation + carcass
     z = (p / (KC / b + KPHI)) ** (1 / N)
     assert rr.bekker_tyre_resistance(b, 131e3, 20e3, N, KC, KPHI) == pytest.approx(
-        rr.compaction_resistance_from_sinkage(z, b, N, KC, KPHI), rel=1e-12)
+        terrain.compaction_resistance(z, b, KC / b + KPHI, N), rel=1e-12)
 
 
 def test_gee_clough_slip_factor_is_one_at_zero_slip_and_decreases():
@@ -97,9 +86,9 @@ def test_casadi_and_numpy_agree():
     import casadi as ca
 
     x = ca.SX.sym("w")
-    f = ca.Function("f", [x], [rr.bekker_compaction_resistance(x, b, d, N, KC, KPHI)
+    f = ca.Function("f", [x], [rr.hetherington_littleton_resistance(x, b, d, 16e3, 30.0)
                                + rr.brixius_mobility_number(600e3, x, b, d, 0.02, 0.15)])
     for load in (1e3, 3e3, 7e3):
-        assert float(f(load)) == pytest.approx(rr.bekker_compaction_resistance(load, b, d, N, KC, KPHI)
+        assert float(f(load)) == pytest.approx(rr.hetherington_littleton_resistance(load, b, d, 16e3, 30.0)
                                                + rr.brixius_mobility_number(600e3, load, b, d, 0.02, 0.15),
                                                rel=1e-12)

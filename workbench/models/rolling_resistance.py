@@ -15,7 +15,8 @@ Symbols of the book → argument names: ``W`` → ``load``, ``b`` → ``width``,
 The mobility numbers (Eq. 3.29, 3.33, 3.36, 3.37, 3.40) all start from the
 Freitag clay number ``CI b d / W (δ/h)^½`` and differ by a shape factor; they
 share :func:`freitag_clay_number`. Corrections to the printed equations are
-listed in ``docs/traction.md``.
+listed in ``docs/traction.md``. Bekker's pressure–sinkage law, the rigid-wheel
+sinkage and Eq. 3.23/3.25 live in ``workbench.models.terrain``.
 """
 
 from __future__ import annotations
@@ -115,45 +116,14 @@ def rowland_mean_maximum_pressure(load: Any, width: Any, diameter: Any, deflecti
 
 
 # ------------------------------------------------------------ Bekker-type resistances
-
-
-def bekker_sinkage(load: Any, width: Any, diameter: Any, n: Any, k_c: Any, k_phi: Any) -> Any:
-    """Static sinkage ``z0`` of a rigid wheel under Bekker's pressure–sinkage law.
-
-    ``z0 = [3 W / ((3 - n)(k_c + b k_φ) √d)]^{2/(2n+1)}`` (the sinkage behind
-    Eq. 3.23, with Eq. 3.24 ``p = (k_c/b + k_φ) z^n``). ``k_c`` in
-    N/m^(n+1), ``k_phi`` in N/m^(n+2); returns m.
-    """
-    return (3.0 * load / ((3.0 - n) * (k_c + width * k_phi) * B.sqrt(diameter))) ** (2.0 / (2.0 * n + 1.0))
-
-
-def compaction_resistance_from_sinkage(sinkage: Any, width: Any, n: Any, k_c: Any, k_phi: Any) -> Any:
-    """Compaction resistance ``R = b ∫_0^{z} (k_c/b + k_φ) z^n dz`` (Eq. 3.25), N.
-
-    Closed form ``R = (k_c + b k_φ) z^{n+1} / (n + 1)``.
-    """
-    return (k_c + width * k_phi) * sinkage ** (n + 1.0) / (n + 1.0)
-
-
-def bekker_compaction_resistance(load: Any, width: Any, diameter: Any, n: Any, k_c: Any,
-                                 k_phi: Any) -> Any:
-    """Bekker rigid-wheel compaction resistance (Eq. 3.23), N.
-
-    ``R = (3W/√d)^{(2n+2)/(2n+1)} / [(3-n)^{(2n+2)/(2n+1)} (n+1) (k_c + b k_φ)^{1/(2n+1)}]``,
-    which is Eq. 3.25 at the sinkage :func:`bekker_sinkage`. **Reading of the
-    printed form:** the book's ``3W^{(2n+2)/(2n+1)}`` is ``(3W)^{(2n+2)/(2n+1)}``
-    (Bekker 1956; the printed ``d^{(n+1)/(2n+1)}`` is ``(√d)^{(2n+2)/(2n+1)}``).
-    """
-    e = (2.0 * n + 2.0) / (2.0 * n + 1.0)
-    return (3.0 * load) ** e / ((3.0 - n) ** e * (n + 1.0) * (k_c + width * k_phi) ** (1.0 / (2.0 * n + 1.0))
-                                * diameter ** ((n + 1.0) / (2.0 * n + 1.0)))
+# (Eq. 3.23-3.25 for the rigid wheel: workbench.models.terrain)
 
 
 def gee_clough_slip_factor(slip: Any, n: Any) -> Any:
     """Gee-Clough's slip correction ``(1 + i)^{-n/(2n+1)}`` of Eq. 3.23 (Sec. 3.1.2, text).
 
-    Multiply :func:`bekker_compaction_resistance` by it for a driven rigid
-    wheel at slip ``i`` (fraction).
+    Multiply :func:`workbench.models.terrain.bekker_rolling_resistance` by it
+    for a driven rigid wheel at slip ``i`` (fraction).
     """
     return (1.0 + slip) ** (-n / (2.0 * n + 1.0))
 
@@ -163,9 +133,10 @@ def bekker_tyre_resistance(width: Any, inflation_pressure: Any, carcass_pressure
     """Bekker pneumatic-tyre compaction resistance (Eq. 3.26), N.
 
     ``R_c = [b (p_i + p_c)]^{(n+1)/n} / [(n+1)(k_c + b k_φ)^{1/n}]``: Eq. 3.25
-    at the sinkage where the Bekker pressure equals the ground pressure
-    ``p_i + p_c`` (inflation plus carcass stiffness, Pa). Wong: valid for
-    ``d > 0.5 m`` and sinkage below 15 % of the diameter.
+    (:func:`workbench.models.terrain.compaction_resistance`) at the sinkage
+    where the Bekker pressure equals the ground pressure ``p_i + p_c``
+    (inflation plus carcass stiffness, Pa). Wong: valid for ``d > 0.5 m`` and
+    sinkage below 15 % of the diameter.
     """
     return (width * (inflation_pressure + carcass_pressure)) ** ((n + 1.0) / n) \
         / ((n + 1.0) * (k_c + width * k_phi) ** (1.0 / n))

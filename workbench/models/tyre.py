@@ -25,6 +25,7 @@ import casadi as ca
 import numpy as np
 
 from workbench.models import backend as B
+from workbench.models import terrain
 
 NEWTON_STEPS = 12
 QUADRATURE_NODES = 24
@@ -184,11 +185,10 @@ def tyre_forces(slip: Any, slip_angle: Any, entry_angle: Any, exit_angle: Any, m
     equivalent = B.where(theta >= tn, theta, te - (theta + tr) / (tn + tr) * (te - tn))  # Eq. 3.76
     sigma = coeff * B.maximum(B.cos(equivalent) - B.cos(te), 0.0) ** n
     sigma = B.minimum(sigma, stress_limit)  # Eq. 3.78
-    strength = cohesion + sigma * B.tan(friction_angle)
     jx = shear_displacement(theta, entry_angle, slip, radius, deflection, beta_, zeta_)
-    tau = strength * (1.0 - B.exp(-jx / shear_modulus_x))  # Eq. 3.79
+    tau = terrain.janosi_hanamoto(jx, sigma, cohesion, friction_angle, shear_modulus_x)  # Eq. 3.79
     jy = r * (1.0 - B.lift(slip)) * (te - theta) * B.tan(B.lift(slip_angle))  # Eq. 3.82
-    tau_y = strength * (1.0 - B.exp(-jy / shear_modulus_y))  # Eq. 3.83
+    tau_y = terrain.janosi_hanamoto(jy, sigma, cohesion, friction_angle, shear_modulus_y)  # Eq. 3.83
 
     def total(f: Any) -> Any:
         return width * half * B.integrate(f, w)
