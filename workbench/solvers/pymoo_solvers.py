@@ -93,6 +93,28 @@ def feasible_front(algorithm: Algorithm) -> tuple[np.ndarray, np.ndarray]:
     return X[keep], F[keep] * sign
 
 
+def deb_cost(F: np.ndarray, CV: np.ndarray) -> np.ndarray:
+    """One number per point whose order is Deb's feasibility rules (Deb 2000).
+
+    A feasible point (``CV <= 0``) costs its objective ``F``; an infeasible one
+    costs the worst feasible objective of the set plus its violation, or its
+    violation alone when no point of the set is feasible. So every feasible
+    point beats every infeasible one, feasible points are ranked by objective
+    and infeasible ones by violation (Deb's parameterless penalty). Algorithms
+    that do arithmetic on costs (the ICA's empire powers) use it as their cost.
+
+    Parameters
+    ----------
+    F, CV
+        Objective (minimised, shape ``(n,)``) and pymoo's aggregated constraint
+        violation (shape ``(n,)``) of the same points.
+    """
+    F, CV = np.asarray(F, dtype=float).ravel(), np.asarray(CV, dtype=float).ravel()
+    feasible = CV <= 0.0
+    worst = F[feasible].max() if feasible.any() else 0.0
+    return np.where(feasible, F, worst + CV)
+
+
 def run_pymoo(problem: Problem, preset: SolverPreset, seed: int, algorithm: Algorithm) -> Result:
     """Run a pymoo ``algorithm`` on ``problem`` within ``preset.budget`` evaluations.
 

@@ -1,0 +1,315 @@
+"""Imperialist competitive algorithm (ICA), as Sec. 5.3.1 of the book describes it.
+
+Atashpaz-Gargari & Lucas (2007), in the form of Taghavifar & Mardani (2017),
+Eq. 5.34–5.48. A decade (iteration) is:
+
+1. **Assimilation** (Eq. 5.40–5.41): every colony moves towards its imperialist
+   by ``x ~ U(0, β d)`` along a direction turned from the colony→imperialist
+   line by an angle ``θ ~ U(-γ, γ)``.
+2. **Revolution**: in every empire ``round(revolution_rate · colonies)``
+   colonies, chosen at random, jump to uniformly random positions.
+3. One vectorised evaluation of all colonies.
+4. **Exchange** (Sec. 5.3.1 iii): a colony cheaper than its imperialist
+   takes its place.
+5. **Total cost** of every empire (Eq. 5.42).
+6. **Imperialistic competition** (Eq. 5.43–5.48): the weakest colony of the
+   weakest empire goes to the empire with the largest ``D = P - R``.
+7. **Collapse** (Sec. 5.3.1 vi): an empire left without colonies disappears;
+   its imperialist becomes a colony of the empire that won the competition.
+
+The run stops when one empire is left, after ``decades`` decades, or before a
+decade would pass the evaluation budget.
+
+All geometry is in box units ``u = (x - lower) / (upper - lower)``, so the
+distance ``d`` and the angle ``θ`` do not depend on the variables' units.
+Costs follow Deb's feasibility rules (:func:`deb_cost`): pymoo's constraint
+violation first, then the objective.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from pymoo.core.algorithm import Algorithm
+from pymoo.core.population import Population
+
+from workbench.problems.base import Problem
+from workbench.result import Result
+from workbench.solvers.base import Option, SolverPreset, register, resolve_options
+from workbench.solvers.pymoo_solvers import deb_cost, run_pymoo
+
+
+def normalised_power(costs: np.ndarray) -> np.ndarray:
+    """Relative power of empires from their costs (Eq. 5.37–5.38 and 5.43–5.44).
+
+    ``C_n = max_i c_i - c_n`` and ``P_n = |C_n / Σ_i C_i|``: the costliest
+    imperialist (or empire) has power 0. When all costs are equal the powers
+    are equal, ``1 / N``.
+
+    Parameters
+    ----------
+    costs
+        Imperialist costs (Eq. 5.37) or total empire costs ``T.C`` (Eq. 5.43).
+
+    Returns
+    -------
+    numpy.ndarray
+        Powers ``P_n``, summing to 1.
+    """
+    costs = np.asarray(costs, dtype=float)
+    normalised = costs.max() - costs
+    total = normalised.sum()
+    if total <= 0.0:
+        return np.full(len(costs), 1.0 / len(costs))
+    return np.abs(normalised / total)
+
+
+def colony_counts(power: np.ndarray, n_colonies: int) -> np.ndarray:
+    """Initial colonies of each empire, ``N.C_n = round(P_n · N_col)`` (Eq. 5.39).
+
+    Two repairs the equation needs: rounding can leave the counts a few short
+    of (or over) ``N_col``, and Eq. 5.37 gives the weakest imperialist power 0,
+    hence no colony, so it would collapse before the first decade. Every empire
+    gets at least one colony, and the difference to ``N_col`` is added to (or
+    taken from) the most powerful empires, one colony each, in order of power.
+
+    Parameters
+    ----------
+    power
+        Relative powers ``P_n`` (Eq. 5.38).
+    n_colonies
+        ``N_col``, at least the number of empires.
+    """
+    counts = np.maximum(np.rint(np.asarray(power) * n_colonies).astype(int), 1)
+    order = np.argsort(-np.asarray(power), kind="stable")
+    k = 0
+    while counts.sum() != n_colonies:
+        i = order[k % len(order)]
+        if counts.sum() < n_colonies:
+            counts[i] += 1
+        elif counts[i] > 1:
+            counts[i] -= 1
+        k += 1
+    return counts
+
+
+def assimilate(colonies: np.ndarray, imperialists: np.ndarray, beta: float, gamma: float,
+               rng: np.random.Generator) -> np.ndarray:
+    """Move colonies towards their imperialists (Eq. 5.40–5.41), in box units.
+
+    Each colony moves by ``x ~ U(0, β d)``, ``d`` its distance to its
+    imperialist, along the unit vector ``cos θ · e + sin θ · v`` with
+    ``θ ~ U(-γ, γ)``, ``e`` the unit vector towards the imperialist and ``v`` a
+    uniformly random unit vector perpendicular to ``e``. In two dimensions this
+    is the book's rotation of the movement by ``θ`` (Fig. 5.19); in ``n``
+    dimensions it turns the movement by ``θ`` in a random plane that contains
+    the colony→imperialist line. In one dimension there is no perpendicular
+    direction, and the colony moves along the line. The new positions are
+    clipped to the box ``[0, 1]``.
+
+    Parameters
+    ----------
+    colonies, imperialists
+        ``(n, n_var)`` positions of the colonies and of each one's imperialist.
+    beta
+        Assimilation coefficient ``β``; ``β > 1`` lets a colony overshoot its
+        imperialist and search around it from both sides.
+    gamma
+        Largest deviation angle ``γ`` in radians.
+    rng
+        The algorithm's random generator.
+    """
+    n, n_var = colonies.shape
+    delta = imperialists - colonies
+    d = np.linalg.norm(delta, axis=1, keepdims=True)
+    e = np.divide(delta, d, out=np.zeros_like(delta), where=d > 0)
+    z = rng.standard_normal((n, n_var))
+    z -= np.sum(z * e, axis=1, keepdims=True) * e
+    zn = np.linalg.norm(z, axis=1, keepdims=True)
+    v = np.divide(z, zn, out=np.zeros_like(z), where=zn > 1e-12)
+    x = rng.random((n, 1)) * beta * d
+    theta = rng.uniform(-gamma, gamma, (n, 1))
+    return np.clip(colonies + x * (np.cos(theta) * e + np.sin(theta) * v), 0.0, 1.0)
+
+
+class ImperialistCompetitive(Algorithm):
+    """The ICA of Sec. 5.3.1 as a pymoo algorithm (single objective).
+
+    Countries are stored as one population of fixed size; ``owner[i]`` is the
+    empire country ``i`` belongs to and ``imperialist[e]`` the country that
+    rules empire ``e``. Each decade evaluates every colony in one call.
+
+    Parameters
+    ----------
+    countries
+        ``N_country``, the number of countries (Eq. 5.35).
+    imperialists
+        ``N_imp``, the number of initial empires.
+    decades
+        Largest number of decades (iterations after the initial countries).
+    revolution_rate
+        Fraction of each empire's colonies relocated at random every decade.
+    beta
+        Assimilation coefficient ``β`` (Eq. 5.40).
+    gamma
+        Largest assimilation deviation angle ``γ``, radians (Eq. 5.41).
+    xi
+        Weight ``ξ`` of the colonies' mean cost in an empire's total cost (Eq. 5.42).
+    stop_at_one_empire
+        Stop when a single empire is left (Sec. 5.3.1 vii); otherwise its
+        colonies go on assimilating and revolting until the decades or the
+        budget run out.
+    """
+
+    def __init__(self, countries: int = 80, imperialists: int = 4, decades: int = 30,
+                 revolution_rate: float = 0.3, beta: float = 2.0, gamma: float = 0.5,
+                 xi: float = 0.05, stop_at_one_empire: bool = True, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        if countries < 2 * imperialists:
+            raise ValueError(f"ICA needs at least one colony per empire: countries {countries} "
+                             f"< 2 x imperialists {imperialists}")
+        self.countries, self.n_imperialists, self.decades = countries, imperialists, decades
+        self.revolution_rate, self.beta, self.gamma, self.xi = revolution_rate, beta, gamma, xi
+        self.stop_at_one_empire = stop_at_one_empire
+        self.decade = 0
+        self.owner = np.zeros(0, dtype=int)
+        self.imperialist = np.zeros(0, dtype=int)
+        self._colonies = np.zeros(0, dtype=int)
+
+    # ------------------------------------------------------------ geometry
+    def _to_box(self, X: np.ndarray) -> np.ndarray:
+        lower, upper = self.problem.bounds()
+        return (X - lower) / (upper - lower)
+
+    def _from_box(self, U: np.ndarray) -> np.ndarray:
+        lower, upper = self.problem.bounds()
+        return lower + U * (upper - lower)
+
+    def _cost(self) -> np.ndarray:
+        """Cost of every country (Eq. 5.36) under Deb's feasibility rules."""
+        F, CV = self.pop.get("F", "CV")
+        return deb_cost(F[:, 0], CV[:, 0])
+
+    @property
+    def n_empires(self) -> int:
+        """Empires still standing."""
+        return len(self.imperialist)
+
+    # ------------------------------------------------------------ pymoo hooks
+    def has_next(self) -> bool:
+        """Go on while the budget allows, decades remain and more than one empire stands."""
+        united = self.stop_at_one_empire and self.n_empires == 1
+        more = not self.is_initialized or (not united and self.decade < self.decades)
+        return more and super().has_next()
+
+    def _initialize_infill(self) -> Population:
+        """The initial countries, uniformly random in the bounds (Eq. 5.34–5.35)."""
+        U = self.random_state.random((self.countries, self.problem.n_var))
+        return Population.new("X", self._from_box(U))
+
+    def _initialize_advance(self, infills: Population | None = None, **kwargs: Any) -> None:
+        """Form the initial empires: the ``N_imp`` cheapest countries rule (Eq. 5.37–5.39)."""
+        cost = self._cost()
+        order = np.argsort(cost, kind="stable")
+        self.imperialist = order[:self.n_imperialists].copy()
+        colonies = self.random_state.permutation(order[self.n_imperialists:])
+        counts = colony_counts(normalised_power(cost[self.imperialist]), len(colonies))
+        self.owner = np.empty(self.countries, dtype=int)
+        self.owner[self.imperialist] = np.arange(self.n_imperialists)
+        self.owner[colonies] = np.repeat(np.arange(self.n_imperialists), counts)
+
+    def _infill(self) -> Population:
+        """Assimilate and revolt every colony; the new positions are evaluated together."""
+        is_colony = np.ones(self.countries, dtype=bool)
+        is_colony[self.imperialist] = False
+        self._colonies = np.flatnonzero(is_colony)
+        U = self._to_box(self.pop.get("X"))
+        owners = self.owner[self._colonies]
+        moved = assimilate(U[self._colonies], U[self.imperialist[owners]], self.beta, self.gamma,
+                           self.random_state)
+        for e in range(self.n_empires):
+            members = np.flatnonzero(owners == e)
+            k = int(round(self.revolution_rate * len(members)))
+            revolt = self.random_state.choice(members, size=k, replace=False)
+            moved[revolt] = self.random_state.random((k, self.problem.n_var))
+        return Population.new("X", self._from_box(moved))
+
+    def _advance(self, infills: Population | None = None, **kwargs: Any) -> None:
+        """Exchange, total costs, competition and collapse after the colonies moved."""
+        assert infills is not None
+        self.pop[self._colonies] = infills
+        self.decade += 1
+        cost = self._cost()
+        self._exchange(cost)
+        self._compete(cost)
+
+    # ------------------------------------------------------------ the steps
+    def _exchange(self, cost: np.ndarray) -> None:
+        """A colony cheaper than its imperialist becomes the imperialist (Sec. 5.3.1 iii)."""
+        for e in range(self.n_empires):
+            members = np.flatnonzero(self.owner == e)
+            best = members[np.argmin(cost[members])]
+            if cost[best] < cost[self.imperialist[e]]:
+                self.imperialist[e] = best
+
+    def total_costs(self, cost: np.ndarray) -> np.ndarray:
+        """``T.C_n = cost(imperialist_n) + ξ · mean(cost(colonies of empire_n))`` (Eq. 5.42)."""
+        tc = cost[self.imperialist].copy()
+        for e in range(self.n_empires):
+            members = np.flatnonzero(self.owner == e)
+            members = members[members != self.imperialist[e]]
+            tc[e] += self.xi * cost[members].mean()
+        return tc
+
+    def _compete(self, cost: np.ndarray) -> None:
+        """Imperialistic competition and collapse (Eq. 5.43–5.48, Sec. 5.3.1 v–vi).
+
+        Nothing happens once a single empire is left.
+
+        The weakest colony of the weakest empire (largest ``T.C``) goes to the
+        empire with the largest ``D_n = P_n - r_n``, ``r_n ~ U(0, 1)``, among the
+        others ("one of empires 2 to N", Fig. 5.20).
+        """
+        if self.n_empires == 1:
+            return
+        tc = self.total_costs(cost)
+        weakest = int(np.argmax(tc))
+        d = normalised_power(tc) - self.random_state.random(self.n_empires)
+        d[weakest] = -np.inf
+        winner = int(np.argmax(d))
+        colonies = np.flatnonzero(self.owner == weakest)
+        colonies = colonies[colonies != self.imperialist[weakest]]
+        self.owner[colonies[np.argmax(cost[colonies])]] = winner
+        if len(colonies) == 1:  # its last colony is gone: the empire collapses
+            self.owner[self.imperialist[weakest]] = winner
+            self.imperialist = np.delete(self.imperialist, weakest)
+            self.owner[self.owner > weakest] -= 1
+
+
+ICA_OPTIONS = {
+    "countries": Option(80, "number of countries N_country (Eq. 5.35)", minimum=4),
+    "imperialists": Option(4, "number of initial empires N_imp", minimum=2),
+    "decades": Option(30, "largest number of decades (iterations); the budget may stop "
+                          "the run earlier", minimum=1),
+    "revolution_rate": Option(0.3, "fraction of each empire's colonies relocated at random "
+                                   "every decade", minimum=0.0, maximum=1.0),
+    "beta": Option(2.0, "assimilation coefficient: x ~ U(0, beta d) (Eq. 5.40)", minimum=0.0),
+    "gamma": Option(0.5, "largest assimilation deviation angle in radians: "
+                         "theta ~ U(-gamma, gamma) (Eq. 5.41)", minimum=0.0, maximum=np.pi),
+    "xi": Option(0.05, "weight of the colonies' mean cost in an empire's total cost "
+                       "(Eq. 5.42)", minimum=0.0, maximum=1.0),
+    "stop_at_one_empire": Option(True, "stop when a single empire is left (Sec. 5.3.1 vii); "
+                                       "false: go on until the decades or the budget run out"),
+}
+
+
+@register("workbench.ica", "imperialist competitive algorithm (book Sec. 5.3.1, Eq. 5.34-5.48)",
+          options=ICA_OPTIONS)
+def ica(problem: Problem, preset: SolverPreset, seed: int) -> Result:
+    """Imperialist competitive algorithm; see the module docstring for one decade."""
+    o = resolve_options(preset)
+    if preset.budget < o["countries"]:
+        raise ValueError(f"solver {preset.name!r}: budget {preset.budget} is smaller than "
+                         f"countries {o['countries']} (the initial countries alone)")
+    return run_pymoo(problem, preset, seed, ImperialistCompetitive(**o))
