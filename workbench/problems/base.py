@@ -17,7 +17,7 @@ solvers see one convention; reports show the raw value and the limit.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Literal
 
@@ -97,6 +97,51 @@ class Constraint:
         return rows
 
 
+class DomainCheck:
+    """Per point: how far outside the model's domain it is, and the first reason why.
+
+    Families build one in :meth:`Family.domain`, state what must hold, and
+    return :meth:`result`::
+
+        check = DomainCheck(values, n)
+        check.positive("radius", "load")
+        check.require(slip < 1, slip - 1, "slip must be < 1")
+        return check.result()
+    """
+
+    def __init__(self, values: Mapping[str, Any], n: int):
+        self.values, self.n = values, n
+        self.violation = np.zeros(n)
+        self.reasons: list[str | None] = [None] * n
+
+    def array(self, name: str) -> np.ndarray:
+        """Parameter ``name`` as an ``(n,)`` float array."""
+        return np.broadcast_to(np.asarray(self.values[name], dtype=float), (self.n,))
+
+    def require(self, ok: Any, amount: Any, message: str | Callable[[int], str]) -> None:
+        """Where ``ok`` fails (NaN counts as failing), add ``|amount|`` (capped) and the reason."""
+        bad = ~np.broadcast_to(np.asarray(ok, dtype=bool), (self.n,))
+        if not bad.any():
+            return
+        with np.errstate(all="ignore"):
+            size = np.minimum(np.nan_to_num(np.abs(np.asarray(amount, dtype=float)), nan=1.0,
+                                            posinf=1.0), 1e6) + 1e-3
+        self.violation = self.violation + np.where(bad, size, 0.0)
+        for i in np.flatnonzero(bad):
+            self.reasons[i] = self.reasons[i] or (message(i) if callable(message) else message)
+
+    def positive(self, *names: str, why: str = "") -> None:
+        """Every named parameter must be > 0."""
+        for name in names:
+            v = self.array(name)
+            with np.errstate(invalid="ignore"):
+                ok = v > 0
+            self.require(ok, v, lambda i, name=name, v=v: f"{name} = {v[i]:g} must be > 0{why}")
+
+    def result(self) -> tuple[np.ndarray, list[str | None]]:
+        return self.violation, self.reasons
+
+
 class Family:
     """A physics model exposed as a problem family.
 
@@ -122,7 +167,8 @@ class Family:
 
         ``values`` is the same mapping :meth:`model` gets, for ``n`` points.
         The default accepts every point. Families whose models have a domain
-        (positive stiffness, sinkage below the wheel radius, ...) override it.
+        (positive stiffness, sinkage below the wheel radius, ...) override it,
+        usually with a :class:`DomainCheck`.
         """
         return np.zeros(n), [None] * n
 

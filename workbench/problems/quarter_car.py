@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from workbench.models import quarter_car, ride, road
-from workbench.problems.base import Family, Output, Parameter, Problem
+from workbench.problems.base import DomainCheck, Family, Output, Parameter, Problem
 
 GRAVITY = 9.80665
 
@@ -60,17 +60,10 @@ class QuarterCarRide(Family):
         }
 
     def domain(self, values: Mapping[str, Any], n: int) -> tuple[np.ndarray, list[str | None]]:
-        names = ("sprung_mass", "unsprung_mass", "spring_stiffness", "damping", "tyre_stiffness",
-                 "speed")
-        violation = np.zeros(n)
-        reasons: list[str | None] = [None] * n
-        for name in names:
-            v = np.broadcast_to(np.asarray(values[name], dtype=float), (n,))
-            bad = v <= 0
-            violation += np.where(bad, 1.0 - np.minimum(v, 0.0), 0.0)
-            for i in np.flatnonzero(bad):
-                reasons[i] = reasons[i] or f"{name} = {v[i]:g} must be > 0 (the model is unstable)"
-        return violation, reasons
+        check = DomainCheck(values, n)
+        check.positive("sprung_mass", "unsprung_mass", "spring_stiffness", "damping", "tyre_stiffness",
+                       "speed", why=" (the model is unstable)")
+        return check.result()
 
     def figures(self, problem: Problem, x_best: Mapping[str, float]) -> list[tuple[str, str]]:
         from workbench.report.plots import transmissibility_svg

@@ -16,20 +16,9 @@ import numpy as np
 
 from workbench.models import backend as bk
 from workbench.models import soils, terrain, wheel
-from workbench.problems.base import Family, Output, Parameter
+from workbench.problems.base import DomainCheck, Family, Output, Parameter
 
 GRAVITY = 9.80665
-
-
-def _positive(values: Mapping[str, Any], names: tuple[str, ...], n: int,
-              violation: np.ndarray, reasons: list[str | None]) -> None:
-    """Add a violation and a reason for every point where a named parameter is <= 0."""
-    for name in names:
-        v = np.broadcast_to(np.asarray(values[name], dtype=float), (n,))
-        bad = ~(v > 0)
-        violation += np.where(bad, 1.0 + np.abs(np.nan_to_num(v)), 0.0)
-        for i in np.flatnonzero(bad):
-            reasons[i] = reasons[i] or f"{name} = {v[i]:g} must be > 0"
 
 
 class RigidWheel(Family):
@@ -90,27 +79,22 @@ class RigidWheel(Family):
         }
 
     def domain(self, values: Mapping[str, Any], n: int) -> tuple[np.ndarray, list[str | None]]:
-        violation = np.zeros(n)
-        reasons: list[str | None] = [None] * n
-        _positive(values, ("radius", "width", "load", "shear_modulus"), n, violation, reasons)
-        s = np.broadcast_to(np.asarray(values["slip"], dtype=float), (n,))
-        bad_slip = ~((s > 0) & (s < 1))
-        violation += np.where(bad_slip, 1.0, 0.0)
-        for i in np.flatnonzero(bad_slip):
-            reasons[i] = reasons[i] or (f"slip = {s[i]:g} outside (0, 1): the driven-wheel model "
-                                        "(positive torque) needs 0 < s < 1")
-        ok = violation == 0
+        check = DomainCheck(values, n)
+        check.positive("radius", "width", "load", "shear_modulus")
+        s = check.array("slip")
+        check.require((s > 0) & (s < 1), np.where(s <= 0, s, s - 1),
+                      lambda i: f"slip = {s[i]:g} outside (0, 1): the driven-wheel model "
+                                "(positive torque) needs 0 < s < 1")
+        ok = check.violation == 0
         if ok.any():  # the load must fit below the largest sinkage the model accepts
             with np.errstate(all="ignore"):
                 cap = np.broadcast_to(wheel.load_capacity(s, values["radius"], values["width"],
                                                           self._soil(values)), (n,))
-            load = np.broadcast_to(np.asarray(values["load"], dtype=float), (n,))
-            over = ok & ~(load < cap)
-            violation += np.where(over, 1.0 + np.nan_to_num(load / cap - 1.0, nan=1.0), 0.0)
-            for i in np.flatnonzero(over):
-                reasons[i] = (f"no sinkage below {wheel.MAX_SINKAGE_RATIO:g} r carries load "
-                              f"{load[i]:g} N (capacity {cap[i]:.4g} N): the wheel sinks to its axle")
-        return violation, reasons
+            load = check.array("load")
+            check.require(~ok | (load < cap), load / cap - 1.0,
+                          lambda i: f"no sinkage below {wheel.MAX_SINKAGE_RATIO:g} r carries load "
+                                    f"{load[i]:g} N (capacity {cap[i]:.4g} N): the wheel sinks to its axle")
+        return check.result()
 
 
 class SoilThrust(Family):
@@ -167,7 +151,6 @@ class SoilThrust(Family):
         }
 
     def domain(self, values: Mapping[str, Any], n: int) -> tuple[np.ndarray, list[str | None]]:
-        violation = np.zeros(n)
-        reasons: list[str | None] = [None] * n
-        _positive(values, ("contact_area", "load"), n, violation, reasons)
-        return violation, reasons
+        check = DomainCheck(values, n)
+        check.positive("contact_area", "load")
+        return check.result()

@@ -19,8 +19,7 @@ import numpy as np
 
 from workbench.models import backend as B
 from workbench.models import traction, vehicle
-from workbench.problems.base import Family, Output, Parameter
-from workbench.problems.wes_traction import flag, positivity
+from workbench.problems.base import DomainCheck, Family, Output, Parameter
 
 DRIVES = ("4wd", "2wd")
 FIXED_POINT_SWEEPS = 8
@@ -114,14 +113,14 @@ class Tractor(Family):
 
     def domain(self, values: Mapping[str, Any], n: int) -> tuple[np.ndarray, list[str | None]]:
         tyres = [f"{axle}_{k}" for axle in ("front", "rear") for k in AXLE_TYRE]
-        violation, reasons = positivity(values, ("mass", "wheelbase", "tyres_per_axle", "cone_index",
-                                                 *tyres), n)
-        slip = np.broadcast_to(np.asarray(values["slip"], dtype=float), (n,))
-        violation = flag(violation, reasons, (slip < 0) | (slip >= 1), np.where(slip < 0, slip, slip - 1),
-                         "slip must be in [0, 1) for driven wheels")
+        check = DomainCheck(values, n)
+        check.positive("mass", "wheelbase", "tyres_per_axle", "cone_index", *tyres)
+        slip = check.array("slip")
+        check.require((slip >= 0) & (slip < 1), np.where(slip < 0, slip, slip - 1),
+                      "slip must be in [0, 1) for driven wheels")
         with np.errstate(all="ignore"):
             s = self.balance(values)
-        low = np.broadcast_to(np.minimum(s["front_load"], s["rear_load"]), (n,))
-        return flag(violation, reasons, ~(low > 0), low,
-                    "an axle is unloaded: the tractor tips over (Eq. 3.7) or the CoG is outside the "
-                    "wheelbase"), reasons
+            low = np.broadcast_to(np.minimum(s["front_load"], s["rear_load"]), (n,))
+            check.require(low > 0, low, "an axle is unloaded: the tractor tips over (Eq. 3.7) or the "
+                                        "CoG is outside the wheelbase")
+        return check.result()

@@ -9,39 +9,14 @@ tractive efficiency; the Taghavifar–Mardani rolling-resistance regression
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
 from workbench.models import rolling_resistance as rr
 from workbench.models import traction
-from workbench.problems.base import Family, Output, Parameter
-
-
-def positivity(values: Mapping[str, Any], names: Iterable[str], n: int,
-               violation: np.ndarray | None = None,
-               reasons: list[str | None] | None = None) -> tuple[np.ndarray, list[str | None]]:
-    """Domain violation and reasons for parameters that must be > 0 (shared by the traction families)."""
-    violation = np.zeros(n) if violation is None else violation
-    reasons = [None] * n if reasons is None else reasons
-    for name in names:
-        v = np.broadcast_to(np.asarray(values[name], dtype=float), (n,))
-        bad = v <= 0
-        violation = violation + np.where(bad, 1.0 - np.minimum(v, 0.0), 0.0)
-        for i in np.flatnonzero(bad):
-            reasons[i] = reasons[i] or f"{name} = {v[i]:g} must be > 0"
-    return violation, reasons
-
-
-def flag(violation: np.ndarray, reasons: list[str | None], bad: np.ndarray, amount: np.ndarray,
-         message: str) -> np.ndarray:
-    """Add ``|amount|`` (capped, non-finite counted as 1) to the violation where ``bad`` holds."""
-    for i in np.flatnonzero(bad):
-        reasons[i] = reasons[i] or message
-    size = np.minimum(np.nan_to_num(np.abs(amount), nan=1.0, posinf=1.0), 1e6)
-    return violation + np.where(bad, size + 1e-3, 0.0)
-
+from workbench.problems.base import DomainCheck, Family, Output, Parameter
 
 TYRE_PARAMETERS = ("tyre_width", "tyre_diameter", "section_height", "deflection")
 
@@ -93,15 +68,15 @@ class WesTraction(Family):
         }
 
     def domain(self, values: Mapping[str, Any], n: int) -> tuple[np.ndarray, list[str | None]]:
-        violation, reasons = positivity(values, ("wheel_load", *TYRE_PARAMETERS, "cone_index"), n)
-        slip = np.broadcast_to(np.asarray(values["slip"], dtype=float), (n,))
-        violation = flag(violation, reasons, (slip < 0) | (slip >= 1), np.where(slip < 0, slip, slip - 1),
-                         "slip must be in [0, 1) for a driven wheel")
-        ratio = np.broadcast_to(np.asarray(values["deflection"], dtype=float)
-                                / np.asarray(values["section_height"], dtype=float), (n,))
-        violation = flag(violation, reasons, ratio >= 1, ratio - 1,
-                         "deflection must be smaller than the section height")
+        check = DomainCheck(values, n)
+        check.positive("wheel_load", *TYRE_PARAMETERS, "cone_index")
+        slip = check.array("slip")
+        check.require((slip >= 0) & (slip < 1), np.where(slip < 0, slip, slip - 1),
+                      "slip must be in [0, 1) for a driven wheel")
+        ratio = check.array("deflection") / check.array("section_height")
+        check.require(ratio < 1, ratio - 1, "deflection must be smaller than the section height")
         with np.errstate(all="ignore"):
             gross = np.broadcast_to(self.model(values)["gross_traction_coefficient"], (n,))
-        return flag(violation, reasons, ~(gross > 0), gross,
-                    "gross traction coefficient <= 0: the model's mobility number is too low"), reasons
+            check.require(gross > 0, gross,
+                          "gross traction coefficient <= 0: the model's mobility number is too low")
+        return check.result()
