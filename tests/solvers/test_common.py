@@ -12,7 +12,8 @@ from workbench.solvers import ALGORITHMS, SolverPreset, solve
 
 SMALL = {"pymoo.ga": {"pop_size": 20}, "pymoo.de": {"pop_size": 20}, "pymoo.pso": {"pop_size": 20},
          "pymoo.nsga2": {"pop_size": 20}, "casadi.ipopt": {"starts": 3},
-         "scipy.slsqp": {"starts": 3}, "workbench.ica": {"countries": 20, "decades": 1000}}
+         "scipy.slsqp": {"starts": 3}, "workbench.ica": {"countries": 20, "decades": 1000},
+         "workbench.gapso": {"pop_size": 20}}
 
 
 def small(algorithm: str, budget: int = 400) -> SolverPreset:
