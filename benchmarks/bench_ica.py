@@ -110,6 +110,9 @@ def ours(name: str, n: int, seed: int, budget: int, **options: Any) -> float:
 def mealpy_ica(name: str, n: int, seed: int, budget: int, pop_size: int = 80) -> float:
     """Best of the first ``budget`` objective calls of mealpy's ``OriginalICA``.
 
+    A run that crashes on mealpy's empire-collapse bug is credited with the best
+    of the calls it made (fewer than ``budget``).
+
     mealpy's defaults (5 empires, β = 1.5, revolution probability 0.05, rate
     0.1, step 0.1, ζ = 0.1) with ``pop_size`` countries.
     """
@@ -127,9 +130,14 @@ def mealpy_ica(name: str, n: int, seed: int, budget: int, pop_size: int = 80) ->
         return value
 
     model = ICA.OriginalICA(epoch=budget, pop_size=pop_size)
-    model.solve({"bounds": FloatVar(lb=(-fn.bound,) * n, ub=(fn.bound,) * n), "minmax": "min",
-                 "obj_func": objective, "log_to": None},
-                termination={"max_fe": budget}, seed=seed)
+    try:
+        model.solve({"bounds": FloatVar(lb=(-fn.bound,) * n, ub=(fn.bound,) * n),
+                     "minmax": "min", "obj_func": objective, "log_to": None},
+                    termination={"max_fe": budget}, seed=seed)
+    except (IndexError, ValueError):
+        # mealpy-lts's OriginalICA indexes its empires by position and crashes once an
+        # empire collapses; it keeps the best of the calls it made before that
+        return best[0]
     assert calls[0] >= budget, f"mealpy stopped after {calls[0]} of {budget} evaluations"
     return best[0]
 
