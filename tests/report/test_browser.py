@@ -30,9 +30,11 @@ def test_comparison_report_in_browser(single_problem, single_results, presets, c
     text = probe["text"]
     assert BEST in text
     for expected in ("Solvers compared", "100 %", "25 %", "population collapsed", "Every run",
+                     "p vs best median", "reference", "Best known value and its certificate",
+                     "KKT point: residual 3×10⁻¹⁰", "Where the optimum lies", "0.75", "1.75",
                      presets["ga"].sha256, presets["slsqp"].sha256):
         assert expected in text, expected
-    assert probe["nSvgs"] == 2  # convergence and the best solution's family figure
+    assert probe["nSvgs"] == 3  # convergence, runs-on-target ECDF, the best solution's family figure
 
 
 def test_multi_objective_comparison_in_browser(multi_problem, multi_results, presets, check_page,

@@ -4,14 +4,18 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.stats import norm
 
 from workbench.problems.base import Family, Objective, Output, Parameter, Problem, Variable
 from workbench.report.statistics import (
     best_known,
+    certification,
     comparison_table,
+    ecdf,
     evaluations_to_target,
     gap_history,
     hypervolume,
+    rank_sum_p,
     run_hypervolumes,
     run_table,
     within,
@@ -121,6 +125,89 @@ def test_all_failed_gives_empty_statistics():
     assert row["best"] is row["median"] is row["iqr"] is row["worst"] is None
     assert row["median_evaluations_to_target"] is None
     assert comparison_table(problem("min"), []) == []
+
+
+def test_ecdf_steps_by_hand():
+    # four runs, one never on target: 1/4 at 10, 3/4 at 50 (two runs), never 1
+    assert ecdf([50.0, None, 10.0, 50.0]) == [(10.0, 0.25), (50.0, 0.75)]
+    assert ecdf([None, None]) == []
+    assert ecdf([]) == []
+
+
+def test_comparison_table_ecdf(results):
+    a, b = comparison_table(problem("min"), results)
+    assert a["ecdf"] == [(50.0, 0.2), (100.0, 0.4)]  # two of five runs reach 1.0 within 1e-4
+    assert b["ecdf"] == [(7.0, 0.5)]
+
+
+def test_rank_sum_p_against_textbook_values():
+    # completely separated samples of 3 and 3: exact two-sided p = 2 / C(6, 3) = 0.1
+    assert rank_sum_p([1.0, 2.0, 3.0], [4.0, 5.0, 6.0]) == pytest.approx(0.1)
+    # with ties: U = 2 for x = (1, 1, 2), y = (1, 3, 3); normal approximation with tie
+    # correction and continuity correction, worked out here without scipy's test
+    n1 = n2 = 3
+    ties = [3, 1, 2]  # group sizes of the pooled values 1, 2, 3
+    var = n1 * n2 / 12 * ((n1 + n2 + 1) - sum(t ** 3 - t for t in ties) / ((n1 + n2) * (n1 + n2 - 1)))
+    z = (abs(2 - n1 * n2 / 2) - 0.5) / np.sqrt(var)
+    assert rank_sum_p([1.0, 1.0, 2.0], [1.0, 3.0, 3.0]) == pytest.approx(2 * norm.sf(z))
+    assert rank_sum_p([2.0, 2.0], [2.0, 2.0]) == pytest.approx(1.0)  # identical: no evidence
+    assert rank_sum_p([], [1.0]) is None
+
+
+def test_comparison_table_p_value_against_the_best_median(results):
+    a, b = comparison_table(problem("min"), results)
+    # medians: A (1.00005 + 3) / 2, B (1 + 1.0002) / 2 -> B is the reference
+    assert a["p_reference"] == b["p_reference"] == "B"
+    assert b["p_value"] is None
+    # A's feasible values 1, 1.00005, 3, 5 against B's 1, 1.0002: pairs won by A count 1,
+    # ties 1/2, so U_A = 0.5 + 1 + 2 + 2 = 5.5 of n1 n2 = 8; with a tie (the two 1.0) the
+    # p-value is the tie-corrected normal one: var = n1 n2 / 12 (n + 1 - (2^3 - 2) / (n (n - 1)))
+    var = 4 * 2 / 12 * (7 - (2 ** 3 - 2) / (6 * 5))
+    z = (abs(5.5 - 4) - 0.5) / np.sqrt(var)
+    assert a["p_value"] == pytest.approx(2 * norm.sf(z))
+    (c,) = comparison_table(problem("max"), [run("C", 0, 1.0)])
+    assert c["p_reference"] == "C" and c["p_value"] is None
+
+
+def test_comparison_table_location_of_the_final_x():
+    runs = [Result("p", "", "A", "", k, "optimal", x={"x": x}, objectives={"f": 1.0})
+            for k, x in enumerate([0.1, 0.2, 0.4, 0.8])]
+    (a,) = comparison_table(problem("min"), [*runs, run("A", 9, None)])
+    # median of 0.1, 0.2, 0.4, 0.8 is 0.3; q25 = 0.175, q75 = 0.5 (linear)
+    assert a["x"]["x"]["median"] == pytest.approx(0.3)
+    assert a["x"]["x"]["iqr"] == pytest.approx(0.5 - 0.175)
+    (f,) = comparison_table(problem("min"), [run("F", 0, None)])
+    assert f["x"] == {"x": {"median": None, "iqr": None}}
+
+
+def _certified(solver: str, seed: int, f: float, kkt: float | None) -> Result:
+    r = run(solver, seed, f)
+    if kkt is not None:
+        r.certificate = {"kkt_residual": kkt}
+    return r
+
+
+def test_certification_kkt_residual_and_metaheuristic_gap():
+    # ipopt seed 1 is 1e-9 worse than seed 0 but better certified: it is the one reported
+    results = [_certified("ipopt", 0, 2.0, 1e-9), _certified("ipopt", 1, 2.000000002, 1e-11),
+               _certified("slsqp", 0, 2.5, 1e-7), _certified("ga", 0, 2.0001, None),
+               _certified("ga", 1, 3.0, None), run("ga", 2, None)]
+    grad = {"ipopt", "slsqp"}
+    c = certification(problem("min"), results, grad)
+    assert c["best_known"] == 2.0 and c["certified"]
+    assert c["gradient"] == {"solver": "ipopt", "seed": 1, "value": 2.000000002, "kkt_residual": 1e-11}
+    assert c["metaheuristic"] == {"solver": "ga", "seed": 0, "value": 2.0001, "kkt_residual": None}
+    assert c["gap"] == pytest.approx((2.0001 - 2.000000002) / 2.000000002)
+    # maximising: the metaheuristic's 3.0 beats every gradient run; gap negative, not certified
+    c = certification(problem("max"), results, grad)
+    assert c["best_known"] == 3.0 and not c["certified"]
+    assert c["gradient"]["value"] == 2.5 and c["metaheuristic"]["value"] == 3.0
+    assert c["gap"] == pytest.approx(-(3.0 - 2.5) / 2.5)
+    # a metaheuristic's post-hoc KKT check does not make it a gradient run
+    c = certification(problem("min"), [_certified("ga", 0, 4.0, 1e-3)], grad)
+    assert c["gradient"] is None and c["gap"] is None and not c["certified"]
+    assert c["metaheuristic"]["kkt_residual"] == 1e-3
+    assert certification(problem("min"), [run("ga", 0, None)], grad) is None
 
 
 # --------------------------------------------------------------- hypervolume

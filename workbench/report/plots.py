@@ -315,9 +315,54 @@ def pareto_svg(fronts: Mapping[str, Sequence[np.ndarray]], *, xlabel: str, ylabe
     return _to_svg(fig)
 
 
-def _legend_or_note(ax: Axes, note: str) -> None:
-    """A legend when something was drawn, else ``note`` in the middle of the axes."""
+@_styled
+def ecdf_svg(curves: Mapping[str, Sequence[tuple[float, float]]], *, n_runs: Mapping[str, int],
+             xmax: float, colors: Mapping[str, str] | None = None) -> str:
+    """Runtime ECDFs: fraction of each solver's runs on target by N evaluations (log x).
+
+    Parameters
+    ----------
+    curves
+        Solver name to its ECDF steps ``[(evaluations, fraction), ...]``
+        (:func:`workbench.report.statistics.ecdf`); a solver with no step
+        draws nothing.
+    n_runs
+        Solver name to its number of runs, for the legend.
+    xmax
+        Where the curves end: the largest evaluation count of the comparison.
+    colors
+        Solver name to matplotlib colour (as in :func:`convergence_svg`).
+
+    Returns
+    -------
+    str
+        The ``<svg>`` element.
+    """
+    fig, ax = _figure()
+    colors = _colors(curves, colors)
+    starts = [steps[0][0] for steps in curves.values() if steps]
+    lo = max(min(starts, default=1.0) / 2, 1.0)  # every curve starts at 0 left of its first step
+    for solver, steps in curves.items():
+        if not steps:
+            continue
+        n, frac = np.array(steps, dtype=float).T
+        x = np.r_[lo, n, max(xmax, n[-1])]
+        y = np.r_[0.0, frac, frac[-1]]
+        ax.step(x, y, where="post", linewidth=1.5, color=colors[solver],
+                label=f"{solver} ({n_runs.get(solver, len(steps))} runs)")
+    if starts:
+        ax.set_xscale("log")
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_xlabel("model evaluations")
+    ax.set_ylabel("fraction of runs on target")
+    _legend_or_note(ax, "no run reached the target", loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    return _to_svg(fig)
+
+
+def _legend_or_note(ax: Axes, note: str, **placement: object) -> None:
+    """A legend (placed by matplotlib's ``loc`` etc. in ``placement``) when something was
+    drawn, else ``note`` in the middle of the axes."""
     if ax.get_legend_handles_labels()[0]:
-        ax.legend(frameon=False, fontsize=8)
+        ax.legend(frameon=False, fontsize=8, **placement)
     else:
         ax.text(0.5, 0.5, note, transform=ax.transAxes, ha="center", va="center", color="#777777")

@@ -23,13 +23,14 @@ from workbench import __version__
 from workbench.problems.base import Problem
 from workbench.report import statistics
 from workbench.report.formatting import format_number, format_unit
-from workbench.report.plots import convergence_svg, pareto_svg
+from workbench.report.plots import convergence_svg, ecdf_svg, pareto_svg
 from workbench.result import Result
 
 if TYPE_CHECKING:
     from workbench.solvers.base import SolverPreset
 
 REFERENCE_ALGORITHM = "ipopt"  # presets of this algorithm ("casadi.ipopt") give the reference front
+GRADIENT_ALGORITHMS = ("ipopt", "slsqp")  # algorithms (by last part) whose runs carry a KKT certificate
 BOUND_RTOL = 1e-6  # a variable this close (relative to its range) to a bound is "at bound"
 
 
@@ -97,16 +98,20 @@ def render_comparison(problem: Problem, results: Sequence[Result], out_dir: Path
     multi = problem.n_obj > 1
     colors = {s: f"C{i % 8}" for i, s in enumerate(dict.fromkeys(r.solver for r in results))}
     runs = statistics.run_table(problem, results, reference_solver=reference)
+    table = statistics.comparison_table(problem, results, reference_solver=reference)
     best = _best_run(problem, results, runs, reference)
     figures = []
     if any(r.history for r in results):
         figures.append(_convergence_figure(problem, results, colors, relative=True))
     if multi and any(r["feasible"] for r in runs):
         figures.append(_pareto_figure(problem, results, reference, colors))
+    if not multi and any(r["success"] for r in runs):
+        figures.append(_ecdf_figure(results, table, colors))
     page = _template("comparison.html").render(
         title=_title(problem), problem=problem_view(problem), multi=multi, reference=reference,
-        table=statistics.comparison_table(problem, results, reference_solver=reference),
-        runs=runs, failed=[r for r in runs if not r["feasible"]],
+        table=table, runs=runs, failed=[r for r in runs if not r["feasible"]],
+        location=location_view(problem, table, best) if best and not multi else None,
+        certification=statistics.certification(problem, results, _gradient_solvers(results, presets)),
         best=solution_view(problem, best) if best else None,
         best_figures=_family_figures(problem, best) if best else [], figures=figures,
         provenance=provenance_view(problem, results, presets))
@@ -189,6 +194,20 @@ def solution_view(problem: Problem, result: Result) -> dict[str, Any]:
                                               for o in problem.objectives]}
                               for p in result.pareto]},
     }
+
+
+def location_view(problem: Problem, table: Sequence[Mapping[str, Any]],
+                  best: Result) -> list[dict[str, Any]]:
+    """Where the optimum lies: per variable, the best run's value and each solver's final spread.
+
+    ``table`` is :func:`statistics.comparison_table` of one objective; each
+    row gets ``name``, ``unit``, ``best`` (the shown best run's value) and
+    ``solvers``: one ``{"solver", "median", "iqr"}`` per solver.
+    """
+    params = {p.name: p for p in problem.family.parameters}
+    return [{"name": v.name, "unit": v.unit or _unit(params, v.name), "best": best.x.get(v.name),
+             "solvers": [{"solver": t["solver"], **t["x"][v.name]} for t in table]}
+            for v in problem.variables]
 
 
 def provenance_view(problem: Problem, results: Sequence[Result],
@@ -286,6 +305,25 @@ def _convergence_figure(problem: Problem, results: Sequence[Result],
     return caption, Markup(convergence_svg(gaps, ylabel="relative gap to best known",
                                            target=statistics.RTOL,
                                            target_label="success threshold", colors=colors))
+
+
+def _gradient_solvers(results: Sequence[Result], presets: Mapping[str, SolverPreset]) -> set[str]:
+    """Solvers of a gradient algorithm: by their preset's algorithm, else by their name."""
+    names = {r.solver for r in results}
+    return {n for n in names
+            if (presets[n].algorithm.rsplit(".", 1)[-1] if n in presets else n) in GRADIENT_ALGORITHMS}
+
+
+def _ecdf_figure(results: Sequence[Result], table: Sequence[Mapping[str, Any]],
+                 colors: Mapping[str, str]) -> tuple[str, Markup]:
+    """Runtime ECDF of evaluations to target, one curve per solver."""
+    xmax = max((r.n_evaluations for r in results), default=1)
+    caption = ("Runs on target by model evaluations: per solver, the fraction of its runs whose "
+               "best feasible value is within 10⁻⁴ (relative) of the best known value (empirical "
+               "cumulative distribution of evaluations to target; failed runs count as never)")
+    svg = ecdf_svg({t["solver"]: t["ecdf"] for t in table},
+                   n_runs={t["solver"]: t["n_runs"] for t in table}, xmax=xmax, colors=colors)
+    return caption, Markup(svg)
 
 
 def _history_sense(problem: Problem) -> str:

@@ -6,7 +6,13 @@ Single objective
     objective over all runs. A run *succeeds* when it is feasible and within
     ``rtol`` (relative) of the best known value. Its *evaluations to target* is
     the first evaluation count in its history at which the best-so-far value is
-    within ``rtol`` of the best known value.
+    within ``rtol`` of the best known value; the *ECDF* of a solver is the
+    fraction of its runs that reached the target by each evaluation count.
+    Each solver's final values are tested against those of the solver with
+    the best median (two-sided Wilcoxon rank-sum, :func:`rank_sum_p`). The
+    *location* of the optimum is the spread of each solver's final ``x``; the
+    *certificate* of the best known value is the KKT residual of the best
+    gradient run and its gap to the best metaheuristic run.
 
 Several objectives
     Each feasible run's Pareto front is turned to minimisation (``sign * F``)
@@ -32,7 +38,7 @@ Examples
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -96,6 +102,43 @@ def evaluations_to_target(result: Result, target: float, sense: str,
     """
     hits = [e for e, b in best_so_far(result.history, sense) if within(b, target, rtol)]
     return float(hits[0]) if hits else None
+
+
+def ecdf(evaluations: Sequence[float | None]) -> list[tuple[float, float]]:
+    """Empirical cumulative distribution of evaluations to target (COCO's runtime ECDF).
+
+    Parameters
+    ----------
+    evaluations
+        Evaluations to target of every run of one solver; None for a run
+        that never reached it (it counts in the denominator only).
+
+    Returns
+    -------
+    list of (float, float)
+        ``(n, fraction)`` at each distinct evaluation count ``n`` reached:
+        the fraction of all runs with evaluations to target ``<= n``. Empty
+        when no run reached the target.
+    """
+    reached = np.sort([e for e in evaluations if e is not None])
+    return [(float(n), float(np.searchsorted(reached, n, side="right") / len(evaluations)))
+            for n in np.unique(reached)]
+
+
+def rank_sum_p(values: Sequence[float], reference: Sequence[float]) -> float | None:
+    """Two-sided Wilcoxon rank-sum (Mann–Whitney U) p-value of two samples.
+
+    ``scipy.stats.mannwhitneyu`` rather than ``ranksums``: it corrects for
+    ties (common when solvers converge to the same optimum) and is exact
+    for small samples without ties, where ``ranksums``' normal
+    approximation overstates the evidence (3 vs 3 separated values: exact
+    0.1, normal 0.0495). None when either sample is empty.
+    """
+    from scipy.stats import mannwhitneyu
+
+    if not len(values) or not len(reference):
+        return None
+    return float(mannwhitneyu(values, reference, alternative="two-sided").pvalue)
 
 
 def gap_history(history: Sequence[Sequence[float]], target: float,
@@ -230,14 +273,71 @@ def _median(values: Sequence[float | None]) -> float | None:
     return float(np.median(kept)) if kept else None
 
 
-def _spread(values: Sequence[float], sense: str) -> dict[str, float | None]:
-    """Best, median, IQR (75th - 25th percentile, linear interpolation) and worst."""
-    if not values:
-        return {"best": None, "median": None, "iqr": None, "worst": None}
+def _median_iqr(values: Sequence[float]) -> dict[str, float | None]:
+    """Median and IQR (75th - 25th percentile, linear interpolation); None when empty."""
+    if not len(values):
+        return {"median": None, "iqr": None}
     q25, med, q75 = np.percentile(values, [25, 50, 75])
+    return {"median": float(med), "iqr": float(q75 - q25)}
+
+
+def _spread(values: Sequence[float], sense: str) -> dict[str, float | None]:
+    """Best, median, IQR and worst."""
+    if not values:
+        return {"best": None, **_median_iqr(values), "worst": None}
     best, worst = (min(values), max(values)) if sense == "min" else (max(values), min(values))
-    return {"best": float(best), "median": float(med), "iqr": float(q75 - q25),
-            "worst": float(worst)}
+    return {"best": float(best), **_median_iqr(values), "worst": float(worst)}
+
+
+def certification(problem: Problem, results: Sequence[Result], gradient: Collection[str],
+                  rtol: float = RTOL) -> dict[str, Any] | None:
+    """How the best known value is backed: a KKT certificate and metaheuristic agreement.
+
+    A *gradient run* is a feasible run of a solver named in ``gradient``
+    (IPOPT, SLSQP presets); every other feasible run is a *metaheuristic run*.
+    The KKT residual is the one the run's certificate reports, None if none.
+
+    Returns
+    -------
+    dict or None
+        None without a feasible run (or with several objectives). Else
+        ``best_known`` and ``gradient`` / ``metaheuristic``: the best run of
+        each kind as ``{"solver", "seed", "value", "kkt_residual"}`` (None
+        when there is no run of that kind; for gradient runs, of those within
+        ``rtol`` of the best gradient value the one with the smallest
+        residual), and ``gap``: ``sign * (f_meta - f_grad) / |f_grad|``, the
+        relative gap of the best metaheuristic value to the best gradient
+        value (positive: the metaheuristic is worse; None without both), and
+        ``certified``: the best gradient run is within ``rtol`` of the best
+        known value.
+    """
+    target = best_known(problem, results) if problem.n_obj == 1 else None
+    if target is None:
+        return None
+    sign = problem.objectives[0].sign
+    entries: dict[str, list[dict[str, Any]]] = {"gradient": [], "metaheuristic": []}
+    for r in results:
+        value = objective_value(problem, r)
+        if value is None:
+            continue
+        kkt = r.certificate.get("kkt_residual")
+        kkt = float(kkt) if isinstance(kkt, int | float) and np.isfinite(kkt) else None
+        entries["gradient" if r.solver in gradient else "metaheuristic"].append(
+            {"solver": r.solver, "seed": r.seed, "value": value, "kkt_residual": kkt})
+    best: dict[str, dict[str, Any] | None] = {
+        kind: min(found, key=lambda e: sign * e["value"]) if found else None
+        for kind, found in entries.items()}
+    if best["gradient"] is not None:  # of the gradient runs as good, the best certified
+        top = best["gradient"]["value"]
+        best["gradient"] = min((e for e in entries["gradient"] if within(e["value"], top, rtol)),
+                               key=lambda e: (e["kkt_residual"] is None, e["kkt_residual"] or 0.0))
+    grad, meta = best["gradient"], best["metaheuristic"]
+    gap = None
+    if grad is not None and meta is not None:
+        gap = sign * (meta["value"] - grad["value"]) / (abs(grad["value"]) or 1.0)
+    certified = grad is not None and within(grad["value"], target, rtol)
+    return {"best_known": target, **best, "gap": gap, "certified": certified}
+
 
 
 def comparison_table(problem: Problem, results: Sequence[Result], rtol: float = RTOL,
@@ -262,7 +362,12 @@ def comparison_table(problem: Problem, results: Sequence[Result], rtol: float = 
         (status to count, non-zero only), ``seeds`` and ``median_wall_time_s``.
         Single objective rows add ``best``, ``median``, ``iqr``, ``worst`` (raw
         objective over feasible runs), ``success_rate`` (successes / runs) and
-        ``median_evaluations_to_target`` (over successful runs). Several
+        ``median_evaluations_to_target`` (over successful runs), ``ecdf``
+        (:func:`ecdf` of evaluations to target over all runs), ``x`` (variable
+        to ``{"median", "iqr"}`` of the final ``x`` of feasible runs),
+        ``p_reference`` (the solver with the best median) and ``p_value``
+        (:func:`rank_sum_p` of the feasible final values against
+        ``p_reference``'s; None for that solver itself). Several
         objective rows add ``hv_best``, ``hv_median``, ``hv_iqr``, ``hv_worst``
         and ``hv_gap_median`` (over runs with a front), ``hv_gap_best``.
     """
@@ -284,9 +389,31 @@ def comparison_table(problem: Problem, results: Sequence[Result], rtol: float = 
                          hv_gap_median=_median(gaps), hv_gap_best=min(gaps) if gaps else None)
         else:
             sense = problem.objectives[0].sense if problem.objectives else "min"
+            finals = [r for r, row in zip(results, rows) if row["solver"] == solver and row["feasible"]]
             entry.update(_spread([r["objective"] for r in mine if r["feasible"]], sense),
                          success_rate=sum(r["success"] for r in mine) / len(mine),
                          median_evaluations_to_target=_median(
-                             [r["evaluations_to_target"] for r in mine]))
+                             [r["evaluations_to_target"] for r in mine]),
+                         ecdf=ecdf([r["evaluations_to_target"] for r in mine]),
+                         x={v: _median_iqr([r.x[v] for r in finals if v in r.x])
+                            for v in problem.variable_names})
         table.append(entry)
+    if problem.n_obj == 1:
+        _add_rank_sum(problem, rows, table)
     return table
+
+
+def _add_rank_sum(problem: Problem, rows: Sequence[dict[str, Any]], table: list[dict[str, Any]]) -> None:
+    """Each row's ``p_value`` against the solver with the best median (``None`` for that one)."""
+    ranked = [t for t in table if t["median"] is not None]
+    if not ranked:
+        for t in table:
+            t.update(p_value=None, p_reference=None)
+        return
+    sign = problem.objectives[0].sign
+    ref = min(ranked, key=lambda t: sign * t["median"])["solver"]
+    finals = {t["solver"]: [r["objective"] for r in rows if r["solver"] == t["solver"] and r["feasible"]]
+              for t in table}
+    for t in table:
+        t.update(p_value=None if t["solver"] == ref else rank_sum_p(finals[t["solver"]], finals[ref]),
+                 p_reference=ref)
