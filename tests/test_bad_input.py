@@ -99,3 +99,12 @@ def test_study_budget_below_population_size(tmp_path, cli, spec_text):
     path.write_text(spec_text.replace("budget = 5000", "budget = 10"))
     line = _one_line_error(cli("compare", str(path), "--solvers", "ga", "--repeats", "1"))
     assert f"{path}: study.budget:" in line and "pop_size 50" in line
+
+
+def test_list_describes_a_family_and_rejects_an_unknown_one(cli):
+    proc = cli("list", "quarter_car_ride")
+    assert proc.returncode == 0, proc.stderr
+    for name in ("sprung_mass", "road_class", "accel_wk_rms", "tyre_load_ratio", "[parameters]"):
+        assert name in proc.stdout, name
+    line = _one_line_error(cli("list", "quarter_car"))
+    assert "list: quarter_car: no problem family" in line and "did you mean 'quarter_car_ride'" in line

@@ -50,11 +50,13 @@ def _table(title: str, header: Sequence[str], rows: list[Sequence[Any]]) -> None
     from rich.console import Console
     from rich.table import Table
 
-    table = Table(title=title, title_justify="left")
+    from rich.markup import escape
+
+    table = Table(title=escape(title), title_justify="left")
     for h in header:
-        table.add_column(h)
+        table.add_column(escape(h))
     for row in rows:
-        table.add_row(*(_fmt(v) for v in row))
+        table.add_row(*(escape(_fmt(v)) for v in row))
     Console(width=120).print(table)
 
 
@@ -85,6 +87,11 @@ def cmd_list(args: argparse.Namespace) -> int:
     from workbench.problems import FAMILIES
     from workbench.solvers import ALGORITHMS
 
+    if args.family:
+        if args.family not in FAMILIES:
+            raise SpecError("list", args.family, f"no problem family of that name; "
+                                                 f"{did_you_mean(args.family, FAMILIES)}")
+        return _describe_family(FAMILIES[args.family])
     rows = []
     for base in dict.fromkeys((Path.cwd(), REPO_ROOT)):
         for path in _specs_in(base / "problems"):
@@ -100,6 +107,19 @@ def cmd_list(args: argparse.Namespace) -> int:
     unique = list(dict.fromkeys(rows))
     for kind, name, desc, extra in unique:
         print(f"{kind:<10} {name:<28} {desc}" + (f"  [{extra}]" if extra else ""))
+    return 0
+
+
+def _describe_family(family: type) -> int:
+    """A family's parameters (the spec's [parameters] / [variables] keys) and outputs."""
+    print(f"{family.name}: {family.description}\n{family.equations}")
+    _table("parameters ([parameters] values or [variables] names)",
+           ["name", "default", "unit", "description"],
+           [(p.name, p.default, p.unit, p.description + (f" (one of {', '.join(p.choices)})"
+                                                         if p.choices else ""))
+            for p in family.parameters])
+    _table("outputs ([objectives] and [constraints] names)", ["name", "unit", "description"],
+           [(o.name, o.unit, o.description) for o in family.outputs])
     return 0
 
 
@@ -267,6 +287,7 @@ def parser() -> argparse.ArgumentParser:
     sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("list", help="problem specs, solver presets and problem families available")
+    p.add_argument("family", nargs="?", help="a family name: list its parameters and outputs")
     p.set_defaults(fn=cmd_list)
 
     p = sub.add_parser("validate", help="check a spec and say what is wrong")
