@@ -92,3 +92,13 @@ def test_casadi_and_numpy_agree():
         assert float(f(load)) == pytest.approx(rr.hetherington_littleton_resistance(load, b, d, 16e3, 30.0)
                                                + rr.brixius_mobility_number(600e3, load, b, d, 0.02, 0.15),
                                                rel=1e-12)
+
+
+def test_gee_clough_sommer_friction_number_is_m3_times_phi_to_the_n():
+    args = (600e3, 3500.0, 0.22, 0.82, 0.02, 0.143)
+    m3 = rr.turnage_mobility_number(*args)
+    # by hand: CI b d / W sqrt(δ/h) / (1 + b/(2d)), times φ^n
+    hand = 600e3 * 0.22 * 0.82 / 3500.0 * (0.02 / 0.143) ** 0.5 / (1 + 0.22 / 1.64)
+    assert m3 == pytest.approx(hand, rel=1e-12)
+    assert rr.gee_clough_sommer_friction_number(*args, 0.5, 0.0) == pytest.approx(m3, rel=1e-12)
+    assert rr.gee_clough_sommer_friction_number(*args, 0.5, 2.0) == pytest.approx(0.25 * hand, rel=1e-12)

@@ -79,6 +79,20 @@ def turnage_mobility_number(strength: Any, load: Any, width: Any, diameter: Any,
         / (1.0 + width / (2.0 * diameter))
 
 
+def gee_clough_sommer_friction_number(cone_index: Any, load: Any, width: Any, diameter: Any,
+                                      deflection: Any, section_height: Any, friction_angle: Any,
+                                      exponent: Any) -> Any:
+    """Gee-Clough–Sommer friction-angle number ``M4 = M3 φ^n`` (Eq. 3.40, last line).
+
+    ``M3`` is the Turnage number (Eq. 3.37) and ``φ`` the soil's internal
+    friction angle (rad). The book prints the exponent ``n`` without defining
+    it, so it is a required argument here: take it from Gee-Clough & Sommer's
+    fit for the soil at hand (docs/traction.md). Dimensionless.
+    """
+    return turnage_mobility_number(cone_index, load, width, diameter, deflection, section_height) \
+        * friction_angle ** exponent
+
+
 def brixius_mobility_number(cone_index: Any, load: Any, width: Any, diameter: Any, deflection: Any,
                             section_height: Any) -> Any:
     """Brixius mobility number ``B_n`` (Eq. 3.40 ``M2``, Eq. 3.42).
