@@ -72,19 +72,26 @@ class Option:
 Adapter = Callable[[Problem, SolverPreset, int], Result]
 ALGORITHMS: dict[str, tuple[Adapter, str, bool]] = {}  # name -> (adapter, description, multi-objective)
 OPTIONS: dict[str, dict[str, Option]] = {}  # name -> the options the algorithm accepts
+Consistency = Callable[[dict[str, Any], int], None]  # (resolved options, budget) -> raise ValueError
+CHECKS: dict[str, Consistency] = {}  # name -> the check of options taken together
 
 
 def register(name: str, description: str, multi_objective: bool = False,
-             options: Mapping[str, Option] | None = None) -> Callable[[Adapter], Adapter]:
+             options: Mapping[str, Option] | None = None,
+             consistent: Consistency | None = None) -> Callable[[Adapter], Adapter]:
     """Decorator: make an adapter available as ``algorithm = name`` in presets.
 
     ``options`` lists what ``preset.options`` may hold; :func:`resolve_options`
-    checks presets against it.
+    checks presets against it, then calls ``consistent(options, budget)`` (if
+    given) for rules that involve several options or the budget, which raises
+    ``ValueError`` saying what is wrong.
     """
 
     def wrap(fn: Adapter) -> Adapter:
         ALGORITHMS[name] = (fn, description, multi_objective)
         OPTIONS[name] = dict(options or {})
+        if consistent is not None:
+            CHECKS[name] = consistent
         return fn
 
     return wrap
@@ -114,6 +121,8 @@ def resolve_options(preset: SolverPreset) -> dict[str, Any]:
     if "pop_size" in options and preset.budget < options["pop_size"]:
         raise ValueError(f"solver {preset.name!r}: budget {preset.budget} is smaller than "
                          f"pop_size {options['pop_size']} (the first population alone)")
+    if preset.algorithm in CHECKS:
+        CHECKS[preset.algorithm](options, preset.budget)
     return options
 
 
