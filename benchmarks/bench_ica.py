@@ -88,10 +88,15 @@ def problem(name: str, n: int) -> Problem:
 
 
 MATCHED = {"imperialists": 5, "beta": 1.5, "revolution_rate": 0.05, "xi": 0.1,
-           "stop_at_one_empire": False}
-"""Our options set to mealpy's defaults where the two share a parameter (empires,
-assimilation coefficient, revolution probability of a colony, colony weight ζ;
-80 countries both) and running to the budget, as mealpy does."""
+           "stop_at_one_empire": False, "assimilation": "per_variable",
+           "imperialist_step": 0.05}
+"""Our options set to mealpy's where the two share a parameter (empires, assimilation
+coefficient, revolution probability of a colony, colony weight ζ; 80 countries
+both), running to the budget as mealpy does, and with mealpy's two structural
+choices: assimilation variable by variable (no angle) and a Gaussian trial step
+of every imperialist each decade (0.05 box units; mealpy's step is 0.1 in the
+variables' units, 0.0015 to 0.024 box units on these four boxes, and always
+moves the imperialist, where ours keeps the trial only if it is better)."""
 
 
 def ours(name: str, n: int, seed: int, budget: int, **options: Any) -> float:

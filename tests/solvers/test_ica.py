@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from workbench.solvers import SolverPreset, solve
-from workbench.solvers.ica import ImperialistCompetitive, assimilate, colony_counts, normalised_power
+from workbench.solvers.ica import ImperialistCompetitive, assimilate, colony_counts, normalised_power, to_box
 
 
 def preset(budget: int = 3000, **options) -> SolverPreset:
@@ -37,6 +37,25 @@ def test_budget_is_never_exceeded(circle, budget):
     # 80 initial countries, then decades of at most 79 colonies
     assert budget - 80 < r.n_evaluations <= budget
     assert r.history[-1][0] == r.n_evaluations
+
+
+@pytest.mark.parametrize("options", [{"imperialist_step": 0.03},
+                                     {"assimilation": "per_variable", "bounds": "reflect"}])
+def test_the_non_book_options_keep_the_budget_and_reach_the_minimum(rosenbrock, options):
+    r = solve(rosenbrock, preset(budget=3000, stop_at_one_empire=False, **options), seed=0)
+    assert 3000 - 80 < r.n_evaluations <= 3000  # the imperialists' trials are in the batch
+    assert r.objectives["f"] < 1e-2
+
+
+def test_uniting_close_empires_ends_the_run_early(circle):
+    # a threshold of the whole box diagonal unites one pair of empires every decade
+    r = solve(circle, preset(budget=10**5, uniting_threshold=1.0), seed=0)
+    assert r.n_evaluations <= 80 + 3 * 79
+
+
+def test_unknown_choice_is_named(circle):
+    with pytest.raises(ValueError, match=r"workbench\.ica option 'assimilation' = 'spiral'"):
+        solve(circle, preset(assimilation="spiral"), 0)
 
 
 def test_the_decades_limit_the_run(circle):
@@ -93,6 +112,21 @@ def test_assimilation_moves_along_the_line_without_deviation():
     x = np.linalg.norm(step, axis=1) / np.linalg.norm(imperialist[0] - colonies[0])
     assert x.min() >= 0 and x.max() <= 2 + 1e-12  # x ~ U(0, 2 d), clipped to the box
     assert np.mean(x) == pytest.approx(1.0, abs=0.03)
+
+
+def test_per_variable_assimilation_draws_every_variable_apart():
+    rng = np.random.default_rng(2)
+    colonies, imperialist = np.full((2000, 3), 0.2), np.full((2000, 3), 0.5)
+    ratio = (assimilate(colonies, imperialist, 1.5, 0.5, rng, mode="per_variable") - colonies) / 0.3
+    assert ratio.min() >= 0 and ratio.max() <= 1.5  # U(0, beta) of each variable's distance
+    assert np.mean(ratio) == pytest.approx(0.75, abs=0.03)
+    assert np.std(ratio[:, 0] - ratio[:, 1]) > 0.3  # off the colony-imperialist line
+
+
+def test_positions_outside_the_box_are_clipped_or_reflected():
+    u = np.array([-0.2, 0.4, 1.3, 2.5])
+    np.testing.assert_allclose(to_box(u, "clip"), [0.0, 0.4, 1.0, 1.0])
+    np.testing.assert_allclose(to_box(u, "reflect"), [0.2, 0.4, 0.7, 0.5])
 
 
 def test_assimilation_deviates_by_at_most_gamma():

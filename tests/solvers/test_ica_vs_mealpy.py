@@ -2,7 +2,8 @@
 
 At equal evaluation budget (mealpy is credited with the best of its first
 ``budget`` objective calls, counted by a wrapped objective) and with the
-parameters the two share set alike (``benchmarks.bench_ica.MATCHED``), the
+parameters the two share set alike, and mealpy's per-variable assimilation and
+imperialist trial step chosen (``benchmarks.bench_ica.MATCHED``), the
 median best value over the seeds of ours must not be worse than mealpy's.
 """
 
@@ -33,17 +34,11 @@ def test_median_not_worse_than_mealpy(name, n):
     assert mine <= theirs, (mine, theirs)
 
 
-# measured over 30 seeds at 3000 evaluations (ours vs mealpy median): Rastrigin 2-D
-# 2.2e-6 vs 7.9e-8, Rastrigin 5-D 6.96 vs 4.13, Rosenbrock 5-D 1.86 vs 1.56
-_BEHIND = pytest.mark.xfail(strict=True, reason="measured: ours is behind mealpy here")
 STUDY = [(name, n) for name in ("sphere", "rastrigin", "rosenbrock", "ackley") for n in (2, 5, 10)]
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("name", "n"), [
-    pytest.param(name, n, marks=_BEHIND) if (name, n) in {("rastrigin", 2), ("rastrigin", 5),
-                                                          ("rosenbrock", 5)} else (name, n)
-    for name, n in STUDY])
+@pytest.mark.parametrize(("name", "n"), STUDY)
 def test_median_not_worse_than_mealpy_over_30_seeds(name, n):
     mine, theirs = _medians(name, n, range(30))
     assert mine <= theirs, (mine, theirs)

@@ -5,17 +5,29 @@ Eq. 5.34–5.48. A decade (iteration) is:
 
 1. **Assimilation** (Eq. 5.40–5.41): every colony moves towards its imperialist
    by ``x ~ U(0, β d)`` along a direction turned from the colony→imperialist
-   line by an angle ``θ ~ U(-γ, γ)``.
-2. **Revolution**: in every empire ``round(revolution_rate · colonies)``
-   colonies, chosen at random, jump to uniformly random positions.
-3. One vectorised evaluation of all colonies.
-4. **Exchange** (Sec. 5.3.1 iii): a colony cheaper than its imperialist
+   line by an angle ``θ ~ U(-γ, γ)`` (``assimilation = "angle"``, the book),
+   or every variable by ``U(0, β)`` times its own distance
+   (``"per_variable"``, mealpy and public copies of the original code).
+2. **Revolution**: in every empire ``round(rate · colonies)`` colonies, chosen
+   at random, jump to uniformly random positions; the rate is
+   ``revolution_rate · revolution_damping^decade`` (damping 1 in the book,
+   0.99 in the original code).
+3. Optional, not in the book (``imperialist_step > 0``, after mealpy): a
+   Gaussian trial position of every imperialist.
+4. One vectorised evaluation of all colonies (and trials); a trial replaces
+   its imperialist only if it is better.
+5. **Exchange** (Sec. 5.3.1 iii): a colony cheaper than its imperialist
    takes its place.
-5. **Total cost** of every empire (Eq. 5.42).
-6. **Imperialistic competition** (Eq. 5.43–5.48): the weakest colony of the
+6. Optional, not in the book (``uniting_threshold > 0``, the original paper):
+   two empires whose imperialists are close unite.
+7. **Total cost** of every empire (Eq. 5.42).
+8. **Imperialistic competition** (Eq. 5.43–5.48): the weakest colony of the
    weakest empire goes to the empire with the largest ``D = P - R``.
-7. **Collapse** (Sec. 5.3.1 vi): an empire left without colonies disappears;
+9. **Collapse** (Sec. 5.3.1 vi): an empire left without colonies disappears;
    its imperialist becomes a colony of the empire that won the competition.
+
+Every option defaults to the book's algorithm; the others follow the sources
+named in ``docs/solvers.md``.
 
 The run stops when one empire is left, after ``decades`` decades, or before a
 decade would pass the evaluation budget.
@@ -95,18 +107,24 @@ def colony_counts(power: np.ndarray, n_colonies: int) -> np.ndarray:
 
 
 def assimilate(colonies: np.ndarray, imperialists: np.ndarray, beta: float, gamma: float,
-               rng: np.random.Generator) -> np.ndarray:
+               rng: np.random.Generator, mode: str = "angle", bounds: str = "clip") -> np.ndarray:
     """Move colonies towards their imperialists (Eq. 5.40–5.41), in box units.
 
-    Each colony moves by ``x ~ U(0, β d)``, ``d`` its distance to its
+    ``mode = "angle"`` (the book): each colony moves by ``x ~ U(0, β d)``, ``d`` its distance to its
     imperialist, along the unit vector ``cos θ · e + sin θ · v`` with
     ``θ ~ U(-γ, γ)``, ``e`` the unit vector towards the imperialist and ``v`` a
     uniformly random unit vector perpendicular to ``e``. In two dimensions this
     is the book's rotation of the movement by ``θ`` (Fig. 5.19); in ``n``
     dimensions it turns the movement by ``θ`` in a random plane that contains
     the colony→imperialist line. In one dimension there is no perpendicular
-    direction, and the colony moves along the line. The new positions are
-    clipped to the box ``[0, 1]``.
+    direction, and the colony moves along the line.
+
+    ``mode = "per_variable"`` (mealpy's ``OriginalICA``; public copies of the
+    original MATLAB code): variable ``j`` moves by ``U(0, β) · Δ_j``, an
+    independent draw per variable, with no angle.
+
+    New positions outside the box ``[0, 1]`` are clipped or reflected
+    (:func:`to_box`).
 
     Parameters
     ----------
@@ -119,9 +137,15 @@ def assimilate(colonies: np.ndarray, imperialists: np.ndarray, beta: float, gamm
         Largest deviation angle ``γ`` in radians.
     rng
         The algorithm's random generator.
+    mode
+        ``"angle"`` or ``"per_variable"``.
+    bounds
+        ``"clip"`` or ``"reflect"``.
     """
     n, n_var = colonies.shape
     delta = imperialists - colonies
+    if mode == "per_variable":
+        return to_box(colonies + beta * rng.random((n, n_var)) * delta, bounds)
     d = np.linalg.norm(delta, axis=1, keepdims=True)
     e = np.divide(delta, d, out=np.zeros_like(delta), where=d > 0)
     z = rng.standard_normal((n, n_var))
@@ -130,7 +154,15 @@ def assimilate(colonies: np.ndarray, imperialists: np.ndarray, beta: float, gamm
     v = np.divide(z, zn, out=np.zeros_like(z), where=zn > 1e-12)
     x = rng.random((n, 1)) * beta * d
     theta = rng.uniform(-gamma, gamma, (n, 1))
-    return np.clip(colonies + x * (np.cos(theta) * e + np.sin(theta) * v), 0.0, 1.0)
+    return to_box(colonies + x * (np.cos(theta) * e + np.sin(theta) * v), bounds)
+
+
+def to_box(U: np.ndarray, bounds: str = "clip") -> np.ndarray:
+    """Bring box-unit positions back into ``[0, 1]``: clip, or reflect off the walls."""
+    if bounds == "reflect":
+        U = np.abs(U) % 2.0
+        U = np.where(U > 1.0, 2.0 - U, U)
+    return np.clip(U, 0.0, 1.0)
 
 
 class ImperialistCompetitive(Algorithm):
@@ -160,11 +192,27 @@ class ImperialistCompetitive(Algorithm):
         Stop when a single empire is left (Sec. 5.3.1 vii); otherwise its
         colonies go on assimilating and revolting until the decades or the
         budget run out.
+    assimilation
+        ``"angle"`` (book) or ``"per_variable"`` (mealpy, original code); see
+        :func:`assimilate`.
+    bounds
+        ``"clip"`` or ``"reflect"`` positions that leave the box.
+    revolution_damping
+        Factor applied to the revolution rate every decade (original code 0.99).
+    uniting_threshold
+        Imperialists closer than this fraction of the box diagonal unite their
+        empires (original paper; 0 = never).
+    imperialist_step
+        Standard deviation, box units, of each imperialist's Gaussian trial
+        step every decade (mealpy; 0 = none).
     """
 
     def __init__(self, countries: int = 80, imperialists: int = 4, decades: int = 30,
                  revolution_rate: float = 0.3, beta: float = 2.0, gamma: float = 0.5,
-                 xi: float = 0.05, stop_at_one_empire: bool = True, **kwargs: Any) -> None:
+                 xi: float = 0.05, stop_at_one_empire: bool = True, assimilation: str = "angle",
+                 bounds: str = "clip", revolution_damping: float = 1.0,
+                 uniting_threshold: float = 0.0, imperialist_step: float = 0.0,
+                 **kwargs: Any) -> None:
         super().__init__(**kwargs)
         if countries < 2 * imperialists:
             raise ValueError(f"ICA needs at least one colony per empire: countries {countries} "
@@ -172,6 +220,13 @@ class ImperialistCompetitive(Algorithm):
         self.countries, self.n_imperialists, self.decades = countries, imperialists, decades
         self.revolution_rate, self.beta, self.gamma, self.xi = revolution_rate, beta, gamma, xi
         self.stop_at_one_empire = stop_at_one_empire
+        if assimilation not in ("angle", "per_variable"):
+            raise ValueError(f"assimilation must be 'angle' or 'per_variable', not {assimilation!r}")
+        if bounds not in ("clip", "reflect"):
+            raise ValueError(f"bounds must be 'clip' or 'reflect', not {bounds!r}")
+        self.assimilation, self.bounds = assimilation, bounds
+        self.revolution_damping, self.uniting_threshold = revolution_damping, uniting_threshold
+        self.imperialist_step = imperialist_step
         self.decade = 0
         self.owner = np.zeros(0, dtype=int)
         self.imperialist = np.zeros(0, dtype=int)
@@ -227,21 +282,50 @@ class ImperialistCompetitive(Algorithm):
         U = self._to_box(self.pop.get("X"))
         owners = self.owner[self._colonies]
         moved = assimilate(U[self._colonies], U[self.imperialist[owners]], self.beta, self.gamma,
-                           self.random_state)
+                           self.random_state, self.assimilation, self.bounds)
+        rate = self.revolution_rate * self.revolution_damping ** (self.decade + 1)
         for e in range(self.n_empires):
             members = np.flatnonzero(owners == e)
-            k = int(round(self.revolution_rate * len(members)))
+            k = int(round(rate * len(members)))
             revolt = self.random_state.choice(members, size=k, replace=False)
             moved[revolt] = self.random_state.random((k, self.problem.n_var))
+        if self.imperialist_step > 0.0:
+            moved = np.vstack([moved, self._revolve_imperialists(U[self.imperialist])])
         return Population.new("X", self._from_box(moved))
+
+    def _revolve_imperialists(self, U: np.ndarray) -> np.ndarray:
+        """Trial positions of the imperialists: a Gaussian step on some of their variables.
+
+        mealpy's ``OriginalICA`` (not the book): ``max(1, round(0.1 n_var))``
+        variables, chosen at random, move by ``imperialist_step · N(0, 1)`` box
+        units. Unlike mealpy, which always moves the imperialist, the trial
+        replaces it only if it is better (Deb's rules), so no imperialist is lost.
+        """
+        n_emp, n_var = U.shape
+        k = max(1, int(round(0.1 * n_var)))
+        trial = U.copy()
+        for e in range(n_emp):
+            idx = self.random_state.choice(n_var, size=k, replace=False)
+            trial[e, idx] += self.imperialist_step * self.random_state.standard_normal(k)
+        return to_box(trial, self.bounds)
 
     def _advance(self, infills: Population | None = None, **kwargs: Any) -> None:
         """Exchange, total costs, competition and collapse after the colonies moved."""
         assert infills is not None
-        self.pop[self._colonies] = infills
+        n_col = len(self._colonies)
+        self.pop[self._colonies] = infills[:n_col]
+        if len(infills) > n_col:  # the imperialists' trial positions
+            trials = infills[n_col:]
+            F, CV = self.pop.get("F", "CV")
+            Ft, CVt = trials.get("F", "CV")
+            imp = self.imperialist
+            better = np.where((CVt[:, 0] <= 0) & (CV[imp, 0] <= 0), Ft[:, 0] < F[imp, 0],
+                              CVt[:, 0] < CV[imp, 0])
+            self.pop[imp[better]] = trials[better]
         self.decade += 1
         cost = self._cost()
         self._exchange(cost)
+        self._unite(cost)
         self._compete(cost)
 
     # ------------------------------------------------------------ the steps
@@ -252,6 +336,34 @@ class ImperialistCompetitive(Algorithm):
             best = members[np.argmin(cost[members])]
             if cost[best] < cost[self.imperialist[e]]:
                 self.imperialist[e] = best
+
+    def _unite(self, cost: np.ndarray) -> None:
+        """Unite two empires whose imperialists are closer than ``uniting_threshold``.
+
+        Atashpaz-Gargari & Lucas (2007) and their code: the distance is in box
+        units (the threshold is a fraction of the box diagonal ``sqrt(n_var)``);
+        the empire with the costlier imperialist joins the other, its
+        imperialist becoming a colony. At most one pair unites per decade, as
+        in the original code.
+        """
+        if self.uniting_threshold <= 0.0 or self.n_empires == 1:
+            return
+        U = self._to_box(self.pop.get("X")[self.imperialist])
+        limit = self.uniting_threshold * np.sqrt(U.shape[1])
+        for a in range(self.n_empires - 1):
+            d = np.linalg.norm(U[a + 1:] - U[a], axis=1)
+            close = np.flatnonzero(d <= limit)
+            if len(close):
+                b = a + 1 + int(close[0])
+                keep, gone = (a, b) if cost[self.imperialist[a]] <= cost[self.imperialist[b]] else (b, a)
+                self._merge(gone, keep)
+                return
+
+    def _merge(self, gone: int, into: int) -> None:
+        """Empire ``gone`` (imperialist and colonies) becomes part of empire ``into``."""
+        self.owner[self.owner == gone] = into
+        self.imperialist = np.delete(self.imperialist, gone)
+        self.owner[self.owner > gone] -= 1
 
     def total_costs(self, cost: np.ndarray) -> np.ndarray:
         """``T.C_n = cost(imperialist_n) + ξ · mean(cost(colonies of empire_n))`` (Eq. 5.42)."""
@@ -301,6 +413,22 @@ ICA_OPTIONS = {
                        "(Eq. 5.42)", minimum=0.0, maximum=1.0),
     "stop_at_one_empire": Option(True, "stop when a single empire is left (Sec. 5.3.1 vii); "
                                        "false: go on until the decades or the budget run out"),
+    "assimilation": Option("angle", "'angle': move x ~ U(0, beta d) turned by theta (book "
+                                    "Eq. 5.40-5.41); 'per_variable': every variable moves "
+                                    "U(0, beta) of its own distance (original code, mealpy)",
+                           choices=("angle", "per_variable")),
+    "bounds": Option("clip", "positions that leave the box: 'clip' to the bounds (original "
+                             "code) or 'reflect' off them",
+                     choices=("clip", "reflect")),
+    "revolution_damping": Option(1.0, "revolution rate multiplied by this every decade "
+                                      "(original code: 0.99; book: none, 1)", minimum=0.0,
+                                 maximum=1.0),
+    "uniting_threshold": Option(0.0, "unite two empires whose imperialists are closer than this "
+                                     "fraction of the box diagonal (original: 0.02; book: "
+                                     "none, 0)", minimum=0.0, maximum=1.0),
+    "imperialist_step": Option(0.0, "standard deviation, in box units, of a Gaussian trial step "
+                                    "of every imperialist each decade, kept if better (mealpy; "
+                                    "book: none, 0)", minimum=0.0),
 }
 
 
