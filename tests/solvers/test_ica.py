@@ -82,9 +82,11 @@ def test_unknown_option_is_named(circle):
         solve(circle, SolverPreset("ica", "workbench.ica", options={"betta": 2.0}), 0)
 
 
-def test_too_few_countries_for_the_empires(circle):
-    r = solve(circle, preset(countries=5, imperialists=3), 0)
-    assert r.status == "failed" and "at least one colony per empire" in r.message
+def test_options_that_do_not_fit_together_are_rejected_before_the_run(circle):
+    with pytest.raises(ValueError, match="at least one colony per empire: countries 5 < 2 x imperialists 3"):
+        solve(circle, preset(countries=5, imperialists=3), 0)
+    with pytest.raises(ValueError, match="budget 50 is smaller than countries 80"):
+        solve(circle, SolverPreset("ica", "workbench.ica", budget=50), 0)
 
 
 # ------------------------------------------------------------------ internals

@@ -432,12 +432,18 @@ ICA_OPTIONS = {
 }
 
 
+def _consistent(options: dict[str, Any], budget: int) -> None:
+    """Options taken together: a colony per empire, and a budget for the first countries."""
+    if options["countries"] < 2 * options["imperialists"]:
+        raise ValueError(f"ICA needs at least one colony per empire: countries {options['countries']} "
+                         f"< 2 x imperialists {options['imperialists']}")
+    if budget < options["countries"]:
+        raise ValueError(f"ICA budget {budget} is smaller than countries {options['countries']} "
+                         "(the initial countries alone)")
+
+
 @register("workbench.ica", "imperialist competitive algorithm (book Sec. 5.3.1, Eq. 5.34-5.48)",
-          options=ICA_OPTIONS)
+          options=ICA_OPTIONS, consistent=_consistent)
 def ica(problem: Problem, preset: SolverPreset, seed: int) -> Result:
     """Imperialist competitive algorithm; see the module docstring for one decade."""
-    o = resolve_options(preset)
-    if preset.budget < o["countries"]:
-        raise ValueError(f"solver {preset.name!r}: budget {preset.budget} is smaller than "
-                         f"countries {o['countries']} (the initial countries alone)")
-    return run_pymoo(problem, preset, seed, ImperialistCompetitive(**o))
+    return run_pymoo(problem, preset, seed, ImperialistCompetitive(**resolve_options(preset)))
