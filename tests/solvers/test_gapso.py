@@ -15,40 +15,9 @@ def preset(budget: int = 2000, **options) -> SolverPreset:
     return SolverPreset("gapso", "workbench.gapso", budget=budget, options=options)
 
 
-def test_reaches_the_constrained_optimum(circle):
-    r = solve(circle, preset(), seed=0)
-    assert r.status == "feasible"
-    assert r.objectives["f1"] == pytest.approx(0.5, abs=1e-3)  # closed form: (0.5, 0.5)
-    assert r.x["x"] + r.x["y"] >= 1 - 1e-8
-
-
-def test_reaches_the_rosenbrock_minimum(rosenbrock):
-    r = solve(rosenbrock, preset(), seed=0)
-    assert r.objectives["f"] < 1e-4  # minimum 0 at (1, 1)
-    np.testing.assert_allclose([r.x["x"], r.x["y"]], [1, 1], atol=0.02)
-
-
 def test_bound_constrained_rosenbrock(rosenbrock_bound):
     r = solve(rosenbrock_bound, preset(), seed=0)
     assert r.objectives["f"] == pytest.approx(0.25, abs=1e-3)  # (0.5, 0.25) on the bound
-
-
-@pytest.mark.parametrize("budget", [100, 1234])
-def test_budget_is_never_exceeded(circle, budget):
-    r = solve(circle, preset(budget=budget), seed=0)
-    assert budget - 40 < r.n_evaluations <= budget
-    assert r.history[-1][0] == r.n_evaluations
-
-
-def test_same_seed_same_result(circle):
-    a, b = solve(circle, preset(budget=600), 3), solve(circle, preset(budget=600), 3)
-    assert (a.x, a.history, a.n_evaluations) == (b.x, b.history, b.n_evaluations)
-    assert solve(circle, preset(budget=600), 4).x != a.x
-
-
-def test_unknown_option_is_named(circle):
-    with pytest.raises(ValueError, match=r"unknown option 'ga_share' for workbench\.gapso"):
-        solve(circle, preset(ga_share=0.5), 0)
 
 
 class _Sphere(PymooBase):

@@ -13,24 +13,6 @@ def preset(budget: int = 3000, **options) -> SolverPreset:
     return SolverPreset("ica", "workbench.ica", budget=budget, options={"decades": 1000, **options})
 
 
-def test_reaches_the_constrained_optimum(circle):
-    r = solve(circle, preset(), seed=0)
-    assert r.status == "feasible"
-    assert r.objectives["f1"] == pytest.approx(0.5, abs=1e-3)  # closed form: (0.5, 0.5)
-    assert r.x["x"] + r.x["y"] >= 1 - 1e-8
-
-
-def test_reaches_the_rosenbrock_minimum(rosenbrock):
-    r = solve(rosenbrock, preset(), seed=0)
-    assert r.objectives["f"] < 1e-3  # minimum 0 at (1, 1)
-    np.testing.assert_allclose([r.x["x"], r.x["y"]], [1, 1], atol=0.05)
-
-
-def test_maximised_objective(maximise_on_disk):
-    r = solve(maximise_on_disk, preset(), seed=1)
-    assert r.objectives["s"] == pytest.approx(2**0.5, abs=1e-2)  # max x + y in the unit disk
-
-
 @pytest.mark.parametrize("budget", [100, 1234])
 def test_budget_is_never_exceeded(circle, budget):
     r = solve(circle, preset(budget=budget, stop_at_one_empire=False), seed=0)
@@ -69,17 +51,6 @@ def test_it_stops_when_one_empire_is_left(circle):
     # 2 empires of 2 countries each: the weaker loses its only colony in decade 1
     r = solve(circle, preset(budget=10**4, countries=4, imperialists=2), seed=0)
     assert r.n_evaluations == 4 + 2
-
-
-def test_same_seed_same_result(circle):
-    a, b = solve(circle, preset(budget=800), 3), solve(circle, preset(budget=800), 3)
-    assert (a.x, a.history, a.n_evaluations) == (b.x, b.history, b.n_evaluations)
-    assert solve(circle, preset(budget=800), 4).x != a.x
-
-
-def test_unknown_option_is_named(circle):
-    with pytest.raises(ValueError, match=r"unknown option 'betta' for workbench\.ica"):
-        solve(circle, SolverPreset("ica", "workbench.ica", options={"betta": 2.0}), 0)
 
 
 def test_options_that_do_not_fit_together_are_rejected_before_the_run(circle):

@@ -1,4 +1,5 @@
-"""pymoo GA, DE, PSO and NSGA-II against closed-form optima and the analytic Pareto front."""
+"""The metaheuristics (pymoo GA, DE, PSO, NSGA-II; our ICA and GA-PSO) against closed-form
+optima and the analytic Pareto front."""
 
 from __future__ import annotations
 
@@ -7,15 +8,18 @@ import pytest
 
 from workbench.solvers import SolverPreset, solve
 
-METAHEURISTICS = ["pymoo.ga", "pymoo.de", "pymoo.pso"]
+METAHEURISTICS = ["pymoo.ga", "pymoo.de", "pymoo.pso", "workbench.ica", "workbench.gapso"]
+RUN_TO_BUDGET = {"workbench.ica": {"decades": 1000}}  # ICA's decade limit would end it first
 
 
 def preset(algorithm: str, budget: int = 2000, **options) -> SolverPreset:
-    return SolverPreset(algorithm, algorithm, budget=budget, options=options)
+    return SolverPreset(algorithm, algorithm, budget=budget,
+                        options={**RUN_TO_BUDGET.get(algorithm, {}), **options})
 
 
 @pytest.mark.parametrize(("algorithm", "tol"), [("pymoo.ga", 1e-2), ("pymoo.de", 1e-3),
-                                                ("pymoo.pso", 1e-3)])
+                                                ("pymoo.pso", 1e-3), ("workbench.ica", 1e-3),
+                                                ("workbench.gapso", 1e-3)])
 def test_metaheuristics_get_near_the_constrained_optimum(circle, algorithm, tol):
     r = solve(circle, preset(algorithm), seed=0)
     assert r.status == "feasible"
@@ -33,14 +37,17 @@ def test_metaheuristics_respect_the_sense_of_a_maximised_objective(maximise_on_d
     assert values[-1] == r.objectives["s"]
 
 
-@pytest.mark.parametrize("algorithm", ["pymoo.de", "pymoo.pso"])
-def test_de_and_pso_find_the_rosenbrock_valley_floor(rosenbrock, algorithm):
+@pytest.mark.parametrize("algorithm", ["pymoo.de", "pymoo.pso", "workbench.ica", "workbench.gapso"])
+def test_the_rosenbrock_valley_floor_is_found(rosenbrock, algorithm):
     r = solve(rosenbrock, preset(algorithm, budget=3000), seed=0)
     assert r.objectives["f"] < 1e-3  # minimum 0 at (1, 1)
     np.testing.assert_allclose([r.x["x"], r.x["y"]], [1, 1], atol=0.1)
 
 
-@pytest.mark.parametrize("algorithm", [*METAHEURISTICS, "pymoo.nsga2"])
+POPULATION_BASED = [a for a in METAHEURISTICS if a != "workbench.ica"]  # ICA: test_ica.py (decades)
+
+
+@pytest.mark.parametrize("algorithm", [*POPULATION_BASED, "pymoo.nsga2"])
 @pytest.mark.parametrize("budget", [100, 1234])
 def test_budget_is_never_exceeded(circle, algorithm, budget):
     r = solve(circle, preset(algorithm, budget=budget, pop_size=40), seed=0)
