@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 
+from tests.problems.conftest import assert_symbolic_matches
 from workbench.spec import load_spec
 
 
@@ -16,30 +17,13 @@ def problem():
 
 
 def test_population_and_symbolic_forms_agree(problem):
-    import casadi as ca
-
-    rng = np.random.default_rng(1)
-    X = problem.lower + rng.random((7, problem.n_var)) * (problem.upper - problem.lower)
-    ev = problem.evaluate(X)
-    sym = problem.symbolic()
-    fn = ca.Function("p", [sym.x], [sym.f, sym.g])
-    for i, x in enumerate(X):
-        f, g = (np.asarray(v).ravel() for v in fn(x))
-        np.testing.assert_allclose(f, ev.F[i], rtol=1e-9)
-        np.testing.assert_allclose(g, ev.G[i], rtol=1e-9, atol=1e-12)
+    X = problem.lower + np.random.default_rng(1).random((7, problem.n_var)) * (problem.upper - problem.lower)
+    assert_symbolic_matches(problem, X)
 
 
 def test_exact_gradient_matches_central_differences(problem):
-    import casadi as ca
-
-    sym = problem.symbolic()
-    grad = ca.Function("g", [sym.x], [ca.jacobian(sym.f[0], sym.x)])
-    x = np.array([1800.0, 25000.0])
-    exact = np.asarray(grad(x)).ravel()
-    h = 1e-6 * x
-    f = lambda z: problem.evaluate(z[None]).F[0, 0]  # noqa: E731
-    fd = [(f(x + e) - f(x - e)) / (2 * e.max()) for e in np.diag(h)]
-    np.testing.assert_allclose(exact, fd, rtol=1e-5)
+    x = np.array([[1800.0, 25000.0]])
+    assert_symbolic_matches(problem, x, steps=1e-6 * x[0], grad_rtol=1e-5)
 
 
 def test_negative_damping_is_an_infeasible_point_with_a_reason(problem):

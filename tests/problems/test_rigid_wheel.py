@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from tests.problems.conftest import assert_symbolic_matches
 from workbench.models import soils, terrain
 from workbench.problems import Constraint, Objective, Problem, Variable
 from workbench.problems.rigid_wheel import RigidWheel, SoilThrust
@@ -47,16 +48,7 @@ def test_points_outside_the_domain_are_infeasible_with_a_reason_and_finite_value
 
 
 def test_symbolic_problem_equals_the_numpy_evaluation():
-    import casadi as ca
-
-    p = _problem(soil="lete_sand")
-    sym = p.symbolic()
-    f = ca.Function("f", [sym.x], [sym.f, sym.g])
-    x = np.array([3.5e3, 0.25])
-    fv, gv = f(x)
-    ev = p.evaluate(x[None, :])
-    np.testing.assert_allclose(float(fv), ev.F[0, 0], rtol=1e-10)
-    np.testing.assert_allclose(gv.full().ravel(), ev.G[0], rtol=1e-9, atol=1e-12)
+    assert_symbolic_matches(_problem(soil="lete_sand"), np.array([[3.5e3, 0.25]]), rtol=1e-9)
 
 
 def test_soil_thrust_level_ground_is_eq_1_8_and_the_slope_balance_holds():

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from tests.problems.conftest import assert_symbolic_matches
 from workbench.models import traction
 from workbench.problems.tractor import Tractor
 from workbench.solvers import solve
@@ -58,22 +59,9 @@ def test_two_wheel_drive_pulls_less_than_four_wheel_drive():
 
 
 def test_population_and_symbolic_forms_agree_with_exact_gradients():
-    import casadi as ca
-
     problem = load_spec(SPEC).build()
-    rng = np.random.default_rng(5)
-    X = problem.lower + rng.random((5, 2)) * (problem.upper - problem.lower)
-    ev = problem.evaluate(X)
-    sym = problem.symbolic()
-    fn = ca.Function("p", [sym.x], [sym.f, sym.g, ca.jacobian(sym.f, sym.x)])
-    for i, x in enumerate(X):
-        f, g, jac = (np.asarray(v).ravel() for v in fn(x))
-        np.testing.assert_allclose(f, ev.F[i], rtol=1e-11)
-        np.testing.assert_allclose(g, ev.G[i], rtol=1e-10, atol=1e-13)
-        h = np.array([1e-7, 1e-6])
-        fd = [(problem.evaluate(x + e).F[0, 0] - problem.evaluate(x - e).F[0, 0]) / (2 * e.sum())
-              for e in np.diag(h)]
-        np.testing.assert_allclose(jac, fd, rtol=1e-5)
+    X = problem.lower + np.random.default_rng(5).random((5, 2)) * (problem.upper - problem.lower)
+    assert_symbolic_matches(problem, X, steps=np.array([1e-7, 1e-6]), rtol=1e-10, atol=1e-13)
 
 
 def test_cog_outside_the_wheelbase_is_infeasible_with_a_reason():

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from tests.problems.conftest import assert_symbolic_matches
 from workbench.solvers import solve
 from workbench.spec import load_preset, load_spec
 
@@ -38,21 +39,9 @@ def test_outputs_match_brixius_written_out(problem):
 
 
 def test_population_and_symbolic_forms_agree_and_gradient_is_exact(problem):
-    import casadi as ca
-
-    rng = np.random.default_rng(3)
-    X = problem.lower + rng.random((6, 2)) * (problem.upper - problem.lower)
-    ev = problem.evaluate(X)
-    sym = problem.symbolic()
-    fn = ca.Function("p", [sym.x], [sym.f, sym.g, ca.jacobian(sym.f, sym.x)])
-    for i, x in enumerate(X):
-        f, g, jac = (np.asarray(v).ravel() for v in fn(x))
-        np.testing.assert_allclose(f, ev.F[i], rtol=1e-12)
-        np.testing.assert_allclose(g, ev.G[i], rtol=1e-10, atol=1e-14)
-        h = np.array([1e-2, 1e-7])
-        fd = [(problem.evaluate(x + e).F[0, 0] - problem.evaluate(x - e).F[0, 0]) / (2 * e.sum())
-              for e in np.diag(h)]
-        np.testing.assert_allclose(jac, fd, rtol=1e-6)
+    X = problem.lower + np.random.default_rng(3).random((6, 2)) * (problem.upper - problem.lower)
+    assert_symbolic_matches(problem, X, steps=np.array([1e-2, 1e-7]), rtol=1e-10, atol=1e-14,
+                            grad_rtol=1e-6)
 
 
 def test_domain_failures_are_infeasible_with_reasons():
