@@ -482,8 +482,8 @@ def mu_sweep(
     omega : ndarray, shape (n_freq,), optional
         The grid, for reporting the peak frequency.
     upper : {"lmi", "balanced"}
-        ``"lmi"``: :func:`mu_upper_lmi` per frequency (the D-scaling optimum; a few
-        ms to tens of ms per point). ``"balanced"``: :func:`mu_upper_balanced`,
+        ``"lmi"``: :func:`mu_upper_lmi` per frequency (the D-scaling optimum; 50-200
+        ms per point for n ≤ 8). ``"balanced"``: :func:`mu_upper_balanced`,
         vectorised (fast, possibly conservative).
 
     Returns
