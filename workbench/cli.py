@@ -48,9 +48,8 @@ def _fmt(value: Any) -> str:
 
 def _table(title: str, header: Sequence[str], rows: list[Sequence[Any]]) -> None:
     from rich.console import Console
-    from rich.table import Table
-
     from rich.markup import escape
+    from rich.table import Table
 
     table = Table(title=escape(title), title_justify="left")
     for h in header:
