@@ -1,0 +1,49 @@
+"""Verified H∞ synthesis on the active-suspension reference case."""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+import pytest
+
+from workbench.control.hinf import hinf_synthesis, lower_lft
+from workbench.control.interconnect import suspension_plant
+from workbench.control.norms import hinf_norm, is_stable
+
+#: Published closed-loop H∞ norms (reference/active-suspension.md).
+PUBLISHED = {0.01: 0.94, 0.5: 0.67, 0.99: 0.89}
+
+
+@pytest.mark.parametrize("beta", sorted(PUBLISHED))
+def test_reference_designs_meet_published_norms(beta: float) -> None:
+    p = suspension_plant(beta)
+    k, achieved, gamma = hinf_synthesis(p, 2, 1)
+    cl = lower_lft(p, k, 2, 1)
+    assert is_stable(cl)
+    assert achieved == pytest.approx(hinf_norm(cl).norm, rel=1e-12)
+    assert achieved <= 1.01 * PUBLISHED[beta]
+    # The certificate is never below the level SB10AD claims for this controller,
+    # and the claim is tight (the best controller sits at the bisection's edge).
+    assert achieved >= gamma * (1 - 1e-6)
+    assert achieved <= gamma * 1.01
+
+
+def test_lower_lft_matches_feedback_formula() -> None:
+    """F_l(P, K) at a frequency equals P11 + P12 K (I - P22 K)^-1 P21, with D22 ≠ 0."""
+    rng = np.random.default_rng(3)
+    a = -np.eye(4) + 0.3 * rng.standard_normal((4, 4))
+    b, c, d = rng.standard_normal((4, 3)), rng.standard_normal((3, 4)), 0.2 * rng.standard_normal((3, 3))
+    p = control.ss(a, b, c, d)
+    k = control.ss(-2 * np.eye(2), rng.standard_normal((2, 1)), rng.standard_normal((1, 2)), [[0.3]])
+    s = 2.5j
+    g = np.asarray(control.evalfr(p, s))
+    kk = np.asarray(control.evalfr(k, s)).reshape(1, 1)
+    p11, p12, p21, p22 = g[:2, :2], g[:2, 2:], g[2:, :2], g[2:, 2:]
+    expected = p11 + p12 @ kk @ np.linalg.solve(np.eye(1) - p22 @ kk, p21)
+    np.testing.assert_allclose(np.asarray(control.evalfr(lower_lft(p, k, 1, 1), s)), expected, rtol=1e-10)
+
+
+def test_lower_lft_rejects_wrong_controller_size() -> None:
+    p = suspension_plant(0.5)
+    with pytest.raises(ValueError, match="2 inputs and 1 outputs"):
+        lower_lft(p, control.ss([], [], [], [[1.0]]), 2, 1)

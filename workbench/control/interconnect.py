@@ -1,0 +1,171 @@
+"""Generalised plant of the active-suspension H∞ design (book Sec. 5.4).
+
+The interconnection of ``reference/active-suspension.md`` (the Robust Control
+Toolbox example "Robust Control of Active Suspension")::
+
+    d1 → Wroad → r ─┐
+    u ─→ ActNom → fs ┴→ quarter car → (sd, ab)
+    u ─→ Wact → e1,   ab → Wab → e2,   sd → Wsd → e3
+    y1 = sd + 0.01 d2,   y2 = ab + 0.5 d3
+
+with ``Wsd = β / HandlingTarget`` and ``Wab = (1 - β) / ComfortTarget``.
+Inputs ``(d1, d2, d3, u)``, outputs ``(e1, e2, e3, y1, y2)``: three
+exogenous inputs, one control, three performance outputs, two measurements.
+See ``docs/control.md``.
+"""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+
+from workbench.control.plant import QuarterCarParams, quarter_car
+
+__all__ = [
+    "INPUTS",
+    "OUTPUTS",
+    "actuator_nominal",
+    "actuator_weight",
+    "comfort_target",
+    "handling_target",
+    "suspension_plant",
+]
+
+#: Input and output names of :func:`suspension_plant`, in order.
+INPUTS = ("d1", "d2", "d3", "u")
+OUTPUTS = ("e1", "e2", "e3", "y1", "y2")
+
+#: Noise gains of the measurements: ``y1 = sd + 0.01 d2``, ``y2 = ab + 0.5 d3``.
+SD_NOISE = 0.01
+AB_NOISE = 0.5
+
+#: Road weight ``Wroad`` (d1 → r), m.
+ROAD_WEIGHT = 0.07
+
+_s = control.tf("s")
+
+
+def actuator_nominal() -> control.TransferFunction:
+    """Nominal actuator ``ActNom = 1/(s/60 + 1)`` (u → fs)."""
+    return 1 / (_s / 60 + 1)
+
+
+def actuator_weight() -> control.TransferFunction:
+    """Actuator effort weight ``Wact = 0.8 (s + 50)/(s + 500)`` (u → e1)."""
+    return 0.8 * (_s + 50) / (_s + 500)
+
+
+def handling_target() -> control.TransferFunction:
+    """``HandlingTarget = 0.04 (s/8 + 1)/(s/80 + 1)``: target sd response to the road."""
+    return 0.04 * (_s / 8 + 1) / (_s / 80 + 1)
+
+
+def comfort_target() -> control.TransferFunction:
+    """``ComfortTarget = 0.4 (s/0.45 + 1)/(s/150 + 1)``: target ab response to the road."""
+    return 0.4 * (_s / 0.45 + 1) / (_s / 150 + 1)
+
+
+def _siso_tf(w: control.LTI | float, name: str) -> control.TransferFunction:
+    if isinstance(w, (int, float, np.floating, np.integer)):
+        return control.tf([float(w)], [1.0])
+    if not isinstance(w, control.LTI) or not w.isctime():
+        raise ValueError(f"{name} must be a number or a continuous-time python-control system, got {w!r}")
+    if (w.ninputs, w.noutputs) != (1, 1):
+        raise ValueError(f"{name} must be SISO, got {w.noutputs}×{w.ninputs}")
+    return w if isinstance(w, control.TransferFunction) else control.tf(w)
+
+
+def _check_weight(w: control.TransferFunction, name: str) -> control.StateSpace:
+    """Return ``w`` as a state space, or raise ``ValueError`` if it is improper or unstable."""
+    num = np.trim_zeros(np.atleast_1d(np.asarray(w.num[0][0], dtype=float)), "f")
+    den = np.trim_zeros(np.atleast_1d(np.asarray(w.den[0][0], dtype=float)), "f")
+    if num.size > den.size:
+        raise ValueError(
+            f"{name} is not proper (numerator degree {num.size - 1} > denominator degree {den.size - 1}): {w}"
+        )
+    poles = np.roots(den) if den.size > 1 else np.zeros(0)
+    if np.any(poles.real >= 0):
+        worst = poles[np.argmax(poles.real)]
+        raise ValueError(f"{name} is not stable (pole at {worst:.6g}): {w}")
+    return control.ss(control.tf(num if num.size else [0.0], den))
+
+
+def _inverse(w: control.TransferFunction, name: str) -> control.TransferFunction:
+    num = np.trim_zeros(np.atleast_1d(np.asarray(w.num[0][0], dtype=float)), "f")
+    if num.size == 0:
+        raise ValueError(f"{name} is zero; its inverse is not defined")
+    return control.tf(w.den[0][0], num)
+
+
+def suspension_plant(
+    beta: float,
+    params: QuarterCarParams | None = None,
+    *,
+    act: control.LTI | float | None = None,
+    w_road: control.LTI | float = ROAD_WEIGHT,
+    w_act: control.LTI | float | None = None,
+    target_sd: control.LTI | float | None = None,
+    target_ab: control.LTI | float | None = None,
+) -> control.StateSpace:
+    """Generalised plant ``P`` of the active-suspension design for the blend ``β``.
+
+    Parameters
+    ----------
+    beta : float
+        Blend in ``[0, 1]``: ``Wsd = β / target_sd``, ``Wab = (1 - β) / target_ab``
+        (0.01 comfort, 0.5 balanced, 0.99 handling).
+    params : QuarterCarParams, optional
+        Quarter-car parameters; :meth:`QuarterCarParams.reference` by default.
+    act : control.LTI or float, optional
+        Actuator model u → fs; :func:`actuator_nominal` by default.
+    w_road : control.LTI or float, default 0.07
+        Road weight d1 → r.
+    w_act : control.LTI or float, optional
+        Actuator weight u → e1; :func:`actuator_weight` by default.
+    target_sd : control.LTI or float, optional
+        Handling target (road → sd); :func:`handling_target` by default.
+    target_ab : control.LTI or float, optional
+        Comfort target (road → ab); :func:`comfort_target` by default.
+
+    Returns
+    -------
+    control.StateSpace
+        Inputs ``(d1, d2, d3, u)``, outputs ``(e1, e2, e3, y1, y2)``; with the
+        defaults 8 states (quarter car 4, actuator, Wact, Wab, Wsd).
+
+    Raises
+    ------
+    ValueError
+        If ``beta`` is outside ``[0, 1]``, or a block or weight (including
+        ``Wsd`` and ``Wab``, i.e. the inverted targets) is not SISO, not
+        proper or not stable.
+    """
+    if not 0.0 <= beta <= 1.0:
+        raise ValueError(f"beta must lie in [0, 1], got {beta!r}")
+    blocks = {
+        "act": _siso_tf(actuator_nominal() if act is None else act, "act"),
+        "Wroad": _siso_tf(w_road, "w_road"),
+        "Wact": _siso_tf(actuator_weight() if w_act is None else w_act, "w_act"),
+        "Wsd": beta * _inverse(_siso_tf(handling_target() if target_sd is None else target_sd, "target_sd"),
+                               "target_sd"),
+        "Wab": (1.0 - beta) * _inverse(_siso_tf(comfort_target() if target_ab is None else target_ab,
+                                                "target_ab"), "target_ab"),
+    }
+    names = {"act": "act", "Wroad": "w_road", "Wact": "w_act", "Wsd": "Wsd = beta/target_sd",
+             "Wab": "Wab = (1 - beta)/target_ab"}
+    signals = {"act": ("u", "fs"), "Wroad": ("d1", "r"), "Wact": ("u", "e1"), "Wsd": ("sd", "e3"),
+               "Wab": ("ab", "e2")}
+    systems = [
+        control.ss(_check_weight(w, names[key]), inputs=signals[key][0], outputs=signals[key][1], name=key)
+        for key, w in blocks.items()
+    ]
+    car = quarter_car(params)
+    y1 = control.summing_junction(inputs=["sd", "n1"], output="y1", name="sum_y1")
+    y2 = control.summing_junction(inputs=["ab", "n2"], output="y2", name="sum_y2")
+    noise = control.ss([], [], [], np.diag([SD_NOISE, AB_NOISE]), inputs=["d2", "d3"], outputs=["n1", "n2"],
+                       name="noise")
+    p = control.interconnect(
+        [car, *systems, y1, y2, noise], inplist=list(INPUTS), outlist=list(OUTPUTS),
+        inputs=list(INPUTS), outputs=list(OUTPUTS), check_unused=False, name="suspension_plant",
+    )
+    return control.ss(p.A, p.B, p.C, p.D, inputs=list(INPUTS), outputs=list(OUTPUTS), name="suspension_plant")
