@@ -162,10 +162,14 @@ class Family:
     def model(self, values: Mapping[str, Any]) -> dict[str, Any]:
         raise NotImplementedError
 
-    def domain(self, values: Mapping[str, Any], n: int) -> tuple[np.ndarray, list[str | None]]:
+    def domain(self, values: Mapping[str, Any], n: int,
+               outputs: Mapping[str, np.ndarray]) -> tuple[np.ndarray, list[str | None]]:
         """Domain violation (>= 0, 0 inside) and a reason per point (NumPy only).
 
-        ``values`` is the same mapping :meth:`model` gets, for ``n`` points.
+        ``values`` is the same mapping :meth:`model` gets, for ``n`` points, and
+        ``outputs`` what :meth:`model` returned for them (``(n,)`` arrays, NaN
+        where the model broke down), so a check on a model quantity needs no
+        second model evaluation.
         The default accepts every point. Families whose models have a domain
         (positive stiffness, sinkage below the wheel radius, ...) override it,
         usually with a :class:`DomainCheck`.
@@ -291,10 +295,10 @@ class Problem:
         X = np.atleast_2d(np.asarray(X, dtype=float))
         n = X.shape[0]
         vals = self.values(X)
-        domain, reasons = self.family.domain(vals, n)
         with np.errstate(all="ignore"):
             out = self.family.model(vals)
         out = {k: np.broadcast_to(np.asarray(v, dtype=float), (n,)).copy() for k, v in out.items()}
+        domain, reasons = self.family.domain(vals, n, out)
         bad = ~np.all(np.isfinite(np.column_stack(list(out.values()))), axis=1) & (domain <= 0)
         if bad.any():  # never a silent NaN: a non-finite output is a domain failure
             domain = domain + bad

@@ -59,7 +59,8 @@ class QuarterCarRide(Family):
             "static_deflection": ms * GRAVITY / ks,
         }
 
-    def domain(self, values: Mapping[str, Any], n: int) -> tuple[np.ndarray, list[str | None]]:
+    def domain(self, values: Mapping[str, Any], n: int,
+               outputs: Mapping[str, np.ndarray]) -> tuple[np.ndarray, list[str | None]]:
         check = DomainCheck(values, n)
         check.positive("sprung_mass", "unsprung_mass", "spring_stiffness", "damping", "tyre_stiffness",
                        "speed", why=" (the model is unstable)")

@@ -78,7 +78,8 @@ class RigidWheel(Family):
             "max_stress_angle": out["max_stress_angle"],
         }
 
-    def domain(self, values: Mapping[str, Any], n: int) -> tuple[np.ndarray, list[str | None]]:
+    def domain(self, values: Mapping[str, Any], n: int,
+               outputs: Mapping[str, np.ndarray]) -> tuple[np.ndarray, list[str | None]]:
         check = DomainCheck(values, n)
         check.positive("radius", "width", "load", "shear_modulus")
         s = check.array("slip")
@@ -150,7 +151,8 @@ class SoilThrust(Family):
             "stability_height": weight * values["hitch_distance"] / thrust,
         }
 
-    def domain(self, values: Mapping[str, Any], n: int) -> tuple[np.ndarray, list[str | None]]:
+    def domain(self, values: Mapping[str, Any], n: int,
+               outputs: Mapping[str, np.ndarray]) -> tuple[np.ndarray, list[str | None]]:
         check = DomainCheck(values, n)
         check.positive("contact_area", "load")
         return check.result()

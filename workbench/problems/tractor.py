@@ -111,16 +111,16 @@ class Tractor(Family):
             "aerodynamic_resistance": s["aero"] + 0.0 * s["pull"],
         }
 
-    def domain(self, values: Mapping[str, Any], n: int) -> tuple[np.ndarray, list[str | None]]:
+    def domain(self, values: Mapping[str, Any], n: int,
+               outputs: Mapping[str, np.ndarray]) -> tuple[np.ndarray, list[str | None]]:
         tyres = [f"{axle}_{k}" for axle in ("front", "rear") for k in AXLE_TYRE]
         check = DomainCheck(values, n)
         check.positive("mass", "wheelbase", "tyres_per_axle", "cone_index", *tyres)
         slip = check.array("slip")
         check.require((slip >= 0) & (slip < 1), np.where(slip < 0, slip, slip - 1),
                       "slip must be in [0, 1) for driven wheels")
-        with np.errstate(all="ignore"):
-            s = self.balance(values)
-            low = np.broadcast_to(np.minimum(s["front_load"], s["rear_load"]), (n,))
+        low = np.minimum(outputs["front_axle_load"], outputs["rear_axle_load"])
+        with np.errstate(invalid="ignore"):
             check.require(low > 0, low, "an axle is unloaded: the tractor tips over (Eq. 3.7) or the "
                                         "CoG is outside the wheelbase")
         return check.result()

@@ -67,7 +67,8 @@ class WesTraction(Family):
                 load, values["inflation_pressure"], values["speed"]),
         }
 
-    def domain(self, values: Mapping[str, Any], n: int) -> tuple[np.ndarray, list[str | None]]:
+    def domain(self, values: Mapping[str, Any], n: int,
+               outputs: Mapping[str, np.ndarray]) -> tuple[np.ndarray, list[str | None]]:
         check = DomainCheck(values, n)
         check.positive("wheel_load", *TYRE_PARAMETERS, "cone_index")
         slip = check.array("slip")
@@ -75,8 +76,8 @@ class WesTraction(Family):
                       "slip must be in [0, 1) for a driven wheel")
         ratio = check.array("deflection") / check.array("section_height")
         check.require(ratio < 1, ratio - 1, "deflection must be smaller than the section height")
-        with np.errstate(all="ignore"):
-            gross = np.broadcast_to(self.model(values)["gross_traction_coefficient"], (n,))
+        gross = outputs["gross_traction_coefficient"]
+        with np.errstate(invalid="ignore"):
             check.require(gross > 0, gross,
                           "gross traction coefficient <= 0: the model's mobility number is too low")
         return check.result()
