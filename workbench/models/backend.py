@@ -72,39 +72,27 @@ def is_symbolic(*xs: Any) -> bool:
     return False
 
 
-def exp(x: Any) -> Any:
-    """Elementwise exponential."""
-    return ca.exp(x) if is_symbolic(x) else np.exp(x)
+def _dispatch(numpy_fn: Callable[..., Any], casadi_fn: Callable[..., Any],
+              doc: str) -> Callable[..., Any]:
+    """A function that calls ``casadi_fn`` when any argument is symbolic, else ``numpy_fn``."""
+
+    def fn(*args: Any) -> Any:
+        return casadi_fn(*args) if is_symbolic(*args) else numpy_fn(*args)
+
+    fn.__doc__ = doc
+    return fn
 
 
-def sqrt(x: Any) -> Any:
-    """Elementwise square root (NaN, not an error, for negative NumPy input)."""
-    return ca.sqrt(x) if is_symbolic(x) else np.sqrt(x)
-
-
-def sin(x: Any) -> Any:
-    """Elementwise sine."""
-    return ca.sin(x) if is_symbolic(x) else np.sin(x)
-
-
-def cos(x: Any) -> Any:
-    """Elementwise cosine."""
-    return ca.cos(x) if is_symbolic(x) else np.cos(x)
-
-
-def log(x: Any) -> Any:
-    """Elementwise natural logarithm."""
-    return ca.log(x) if is_symbolic(x) else np.log(x)
-
-
-def tan(x: Any) -> Any:
-    """Elementwise tangent."""
-    return ca.tan(x) if is_symbolic(x) else np.tan(x)
-
-
-def arccos(x: Any) -> Any:
-    """Elementwise inverse cosine (NaN, not an error, outside [-1, 1] for NumPy input)."""
-    return ca.acos(x) if is_symbolic(x) else np.arccos(x)
+exp = _dispatch(np.exp, ca.exp, "Elementwise exponential.")
+sqrt = _dispatch(np.sqrt, ca.sqrt, "Elementwise square root (NaN, not an error, for negative NumPy input).")
+sin = _dispatch(np.sin, ca.sin, "Elementwise sine.")
+cos = _dispatch(np.cos, ca.cos, "Elementwise cosine.")
+log = _dispatch(np.log, ca.log, "Elementwise natural logarithm.")
+tan = _dispatch(np.tan, ca.tan, "Elementwise tangent.")
+arccos = _dispatch(np.arccos, ca.acos,
+                   "Elementwise inverse cosine (NaN, not an error, outside [-1, 1] for NumPy input).")
+maximum = _dispatch(np.maximum, ca.fmax, "Elementwise maximum (``casadi.fmax`` symbolically).")
+minimum = _dispatch(np.minimum, ca.fmin, "Elementwise minimum (``casadi.fmin`` symbolically).")
 
 
 def where(cond: Any, a: Any, b: Any) -> Any:
@@ -113,15 +101,6 @@ def where(cond: Any, a: Any, b: Any) -> Any:
         return ca.if_else(cond, a, b)
     return np.where(cond, a, b)
 
-
-def maximum(a: Any, b: Any) -> Any:
-    """Elementwise maximum (``casadi.fmax`` symbolically)."""
-    return ca.fmax(a, b) if is_symbolic(a, b) else np.maximum(a, b)
-
-
-def minimum(a: Any, b: Any) -> Any:
-    """Elementwise minimum (``casadi.fmin`` symbolically)."""
-    return ca.fmin(a, b) if is_symbolic(a, b) else np.minimum(a, b)
 
 
 # ------------------------------------------------------------------- quadrature
