@@ -258,7 +258,8 @@ def compare(spec: Spec, presets: list[SolverPreset], seeds: list[int], out: Path
                       f"{store.path}; run the same command again to finish", file=sys.stderr)
                 return 130
         results = store.results(spec.sha256, [p.sha256 for p in presets])
-    results = [r for r in results if r.seed in set(seeds)]
+    wanted = set(seeds)
+    results = [r for r in results if r.seed in wanted]
     page = render_comparison(spec.build(), results, out, {p.name: p for p in presets})
     failed = sum(r.status == "failed" for r in results)
     print(f"{spec.name}: {len(results)} runs ({failed} failed), {len(todo)} run now; "

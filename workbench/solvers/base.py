@@ -13,6 +13,9 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+import numpy as np
+
+from workbench import __version__
 from workbench.problems.base import Problem
 from workbench.result import Result
 
@@ -135,10 +138,6 @@ def make_result(problem: Problem, preset: SolverPreset, seed: int, *, x: Any, st
     For multi-objective runs pass ``pareto_X`` (``(m, n_var)``); ``x`` may then
     be None. Every adapter finishes through here so results look alike.
     """
-    import numpy as np
-
-    from workbench import __version__
-
     res = Result(problem=problem.name, spec_sha256=problem.spec_sha256, solver=preset.name,
                  preset_sha256=preset.sha256, seed=int(seed), status=status,  # type: ignore[arg-type]
                  n_evaluations=int(n_evaluations), history=[[float(a), float(b)] for a, b in history],
