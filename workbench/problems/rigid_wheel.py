@@ -74,7 +74,7 @@ class RigidWheel(Family):
             "gross_thrust": out["gross_thrust"],
             "traction_coefficient": out["drawbar_pull"] / load,
             "entry_angle": out["entry_angle"],
-            "exit_angle": out["exit_angle"] + 0.0 * z,
+            "exit_angle": out["exit_angle"],
             "max_stress_angle": out["max_stress_angle"],
         }
 

@@ -108,7 +108,7 @@ class Tractor(Family):
             "front_net_traction_coefficient": s["front"]["net_traction_coefficient"],
             "rear_net_traction_coefficient": s["rear"]["net_traction_coefficient"],
             "gross_traction": s["gross"],
-            "aerodynamic_resistance": s["aero"] + 0.0 * s["pull"],
+            "aerodynamic_resistance": s["aero"],
         }
 
     def domain(self, values: Mapping[str, Any], n: int,
