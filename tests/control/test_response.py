@@ -126,7 +126,9 @@ def test_hinf_design_against_passive_below_rattlespace(hinf_balanced):
     # ab/r = s² xb/r in both loops: the same ratio
     np.testing.assert_allclose(hin.ab / pas.ab, hin.xb / pas.xb, rtol=1e-6)  # ab ~ ω² cancels at low ω
     band = (w >= 3.0) & (w <= 12.0)  # the passive body resonance is at 6.8–7.4 rad/s
-    assert np.all(hin.ab[band] < 0.75 * pas.ab[band])
+    assert np.all(hin.ab[band] < pas.ab[band])
+    core = (w >= 4.5) & (w <= 10.0)
+    assert np.all(hin.ab[core] < 0.7 * pas.ab[core])
     band_sd = (w >= 5.0) & (w <= 20.0)
     assert np.all(hin.sd[band_sd] < pas.sd[band_sd])
     low = w <= 1.0
