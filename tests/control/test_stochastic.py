@@ -1,0 +1,100 @@
+"""Road-driven active suspension: exact RMS against an independent model and PSD quadrature."""
+
+import control
+import numpy as np
+import pytest
+import scipy.integrate
+
+from workbench.control import stochastic as st
+from workbench.control.hinf import hinf_synthesis
+from workbench.control.interconnect import suspension_plant
+from workbench.control.loop import LOOP_OUTPUTS, closed_loop
+from workbench.control.plant import QuarterCarParams
+from workbench.models import iso2631, ride, road
+
+
+@pytest.fixture(scope="module")
+def hinf_controller():
+    return hinf_synthesis(suspension_plant(0.5), 2, 1).controller
+
+
+@pytest.mark.parametrize("params", [QuarterCarParams.reference(), QuarterCarParams.book()])
+@pytest.mark.parametrize("road_class, speed", [("C", 20.0), ("E", 7.5)])
+def test_passive_equals_ride_model(params, road_class, speed):
+    """The passive loop against models.ride.random_rms (other coordinates, other code)."""
+    got = st.road_rms(None, params, road_class, speed)
+    ref = ride.random_rms(params.mb, params.mw, params.ks, params.bs, params.kt,
+                          road.iso8608_velocity_psd(road_class, speed))
+    for key in ride.RMS_KEYS:
+        assert got[key] == pytest.approx(float(ref[key]), rel=1e-9)
+    assert got["force_rms"] == 0.0 and got["command_rms"] == 0.0
+
+
+def _quadrature_rms(sys: control.StateSpace, psd: float) -> dict[str, float]:
+    """``sqrt(∫ |H(j2πf)|² S_v df)`` with ``H = (r → output) / s``, from loop.closed_loop (r input)."""
+    a, b, c, d = (np.asarray(m) for m in (sys.A, sys.B, sys.C, sys.D))
+    kt, f = QuarterCarParams.reference().kt, QuarterCarParams.reference().force_unit
+    scale = {"ab": 1.0, "sd": 1.0, "tyre_deflection": kt, "fs": f}
+
+    def gains(w: float) -> np.ndarray:
+        s = 1j * w
+        h = (c @ np.linalg.solve(s * np.eye(a.shape[0]) - a, b) + d)[:, 0] / s
+        hab = h[LOOP_OUTPUTS.index("ab")]
+        return np.abs(np.append(h, hab * iso2631.wk_weighting(w / (2 * np.pi)))) ** 2
+
+    poles = np.sort(np.abs(np.linalg.eigvals(a)))
+    # below w0 the integrand is flat to O(w0²) (and h/s loses digits as s → 0): a rectangle
+    w0 = 1e-3
+    edges = np.unique(np.concatenate([[w0], np.geomspace(0.05, 2e4, 60), poles, [np.inf]]))
+    total = w0 * gains(w0)
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        for i in range(total.size):
+            total[i] += scipy.integrate.quad(lambda w, i=i: gains(w)[i], lo, hi, epsabs=0, epsrel=1e-10,
+                                             limit=200)[0]
+    var = total * psd / (2 * np.pi)  # (1/2π) ∫_0^∞ |H(jω)|² S_v dω = ∫_0^∞ |H(j2πf)|² S_v df
+    rms = {name: np.sqrt(var[LOOP_OUTPUTS.index(name)]) * scale[name] for name in scale}
+    return {"accel_rms": rms["ab"], "travel_rms": rms["sd"], "tyre_load_rms": rms["tyre_deflection"],
+            "force_rms": rms["fs"], "accel_wk_rms": float(np.sqrt(var[-1]))}
+
+
+def test_dynamic_controller_equals_psd_quadrature(hinf_controller):
+    """An 8-state H-inf controller: Lyapunov RMS against quadrature of |H|² S_v over loop.closed_loop."""
+    psd = road.iso8608_velocity_psd("D", 15.0)
+    got = st.road_rms(hinf_controller, road_class="D", speed=15.0)
+    ref = _quadrature_rms(closed_loop(hinf_controller), psd)
+    for key, value in ref.items():
+        assert got[key] == pytest.approx(value, rel=1e-6), key
+
+
+def test_scales_with_road_class_and_speed(hinf_controller):
+    """Linear loop, white input: RMS ∝ sqrt(G_d(n0) V) (class E is 4x class D in G_d)."""
+    base = st.road_rms(hinf_controller, road_class="D", speed=10.0)
+    other = st.road_rms(hinf_controller, road_class="E", speed=40.0)
+    for key in st.RMS_KEYS:
+        assert other[key] == pytest.approx(base[key] * np.sqrt(4 * 4), rel=1e-12)
+
+
+def test_unstable_loop_is_rejected():
+    """Positive feedback of 100 kN/m on sd beats ks = 16 kN/m: a negative net stiffness."""
+    k = control.ss(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((1, 0)), [[100.0, 0.0]])
+    with pytest.raises(ValueError, match="not stable"):
+        st.road_rms(k)
+    with pytest.raises(ValueError, match="2 inputs"):
+        st.road_rms(control.ss([[-1.0]], [[1.0]], [[1.0]], [[0.0]]))
+
+
+def test_batched_closed_loop_marks_unstable_rows_nan():
+    """A population of static sd gains: stable rows equal road_rms, the unstable row is NaN."""
+    plant = st.road_plant()
+    gains = np.array([-5.0, 0.0, 3.0, 100.0])
+    Dk = np.zeros((4, 1, 2))
+    Dk[:, 0, 0] = gains
+    mats = st.closed_loop_matrices(plant, np.zeros((4, 0, 0)), np.zeros((4, 0, 2)), np.zeros((4, 1, 0)), Dk)
+    rms = st.closed_loop_rms(*mats, st.road_intensity("C", 20.0))
+    assert mats[0].shape == (4, 5, 5)
+    for i, g in enumerate(gains[:3]):
+        k = control.ss(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((1, 0)), [[g, 0.0]])
+        ref = st.road_rms(k)
+        for key in st.RMS_KEYS:
+            assert rms[key][i] == pytest.approx(ref[key], rel=1e-9, abs=1e-12)
+    assert np.isnan(rms["accel_rms"][3])
