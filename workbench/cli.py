@@ -23,6 +23,7 @@ from workbench.spec import (
     Spec,
     SpecError,
     check_preset,
+    resolve,
     did_you_mean,
     load_preset,
     load_spec,
@@ -69,7 +70,8 @@ def _report_dir(spec: Spec, out: str | None, *sub: str) -> Path:
 
 def _presets(spec: Spec, names: list[str]) -> list[SolverPreset]:
     """The named presets with the study's budget, checked against the problem's objectives."""
-    from workbench.solvers import ALGORITHMS
+    from workbench.solvers import ALGORITHMS, resolve_options
+    from workbench.solvers.base import PRECHECKS
 
     budget = spec.study.budget if spec.study else None
     presets = [load_preset(n).with_budget(budget) for n in names]
@@ -78,6 +80,11 @@ def _presets(spec: Spec, names: list[str]) -> list[SolverPreset]:
         if len(spec.objectives) > 1 and not ALGORITHMS[p.algorithm][2]:
             raise SpecError(spec.path, "study.solvers", f"solver {p.name!r} ({p.algorithm}) is "
                             f"single-objective; this spec has {len(spec.objectives)} objectives")
+        if p.algorithm in PRECHECKS:
+            try:
+                PRECHECKS[p.algorithm](spec.build(), resolve_options(p))
+            except ValueError as exc:
+                raise SpecError(resolve(p.name, "solvers"), "options", str(exc)) from None
     return presets
 
 

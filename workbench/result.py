@@ -24,7 +24,9 @@ class Result:
     output at ``x``. ``history`` is a list of ``[evaluations, best feasible
     objective]`` (raw sense; for several objectives, the hypervolume of the
     feasible front). ``pareto`` lists ``{"x", "objectives"}`` for multi-objective
-    runs. ``certificate`` says what can be proved about ``x``.
+    runs. ``certificate`` says what can be proved about ``x``. ``controller``
+    holds the state-space matrices of a control design (``A``, ``B``, ``C``,
+    ``D`` as nested lists, ``inputs``, ``outputs``); empty for other problems.
     """
 
     problem: str
@@ -42,6 +44,7 @@ class Result:
     history: list[list[float]] = field(default_factory=list)
     certificate: dict[str, Any] = field(default_factory=dict)
     pareto: list[dict[str, dict[str, float]]] = field(default_factory=list)
+    controller: dict[str, Any] = field(default_factory=dict)
     message: str = ""
     workbench_version: str = ""
 
@@ -61,5 +64,6 @@ class Result:
 
     @property
     def ok(self) -> bool:
-        """True when the run produced a feasible point."""
-        return self.status in ("optimal", "feasible", "budget") and bool(self.x or self.pareto)
+        """True when the run produced a feasible point (or a controller)."""
+        return self.status in ("optimal", "feasible", "budget") and bool(self.x or self.pareto
+                                                                           or self.controller)

@@ -27,6 +27,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from workbench.problems import FAMILIES
 from workbench.problems.base import Constraint, Family, Objective, Problem, Variable
 from workbench.solvers import ALGORITHMS, SolverPreset, resolve_options
+from workbench.solvers.base import DESIGNS
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 Raw = float | int | str
@@ -77,7 +78,7 @@ class SpecFile(_Strict):
     title: str = ""
     description: str = ""
     parameters: dict[str, Raw] = {}
-    variables: dict[str, VariableSpec] = Field(min_length=1)
+    variables: dict[str, VariableSpec] = {}
     objectives: dict[str, ObjectiveSpec] = Field(min_length=1)
     constraints: dict[str, ConstraintSpec] = {}
     study: StudySpec | None = None
@@ -251,13 +252,23 @@ def load_spec(path: str | Path) -> Spec:
         raise SpecError(path, "family", f"unknown problem family {shape.family!r}; "
                                         f"{did_you_mean(shape.family, FAMILIES)}")
     family = FAMILIES[shape.family]
+    if not shape.variables and not family.variables_optional:
+        raise SpecError(path, "variables", f"{family.name} needs at least one decision variable")
+    if shape.variables:
+        per_candidate = [o.name for o in family.outputs if not o.per_design]
+        for table, names in (("objectives", shape.objectives), ("constraints", shape.constraints)):
+            for name in names:
+                if name in {o.name for o in family.outputs if o.per_design}:
+                    raise SpecError(path, f"{table}.{name}", "is computed once per finished design, not "
+                                    "per candidate, so it cannot steer decision variables; allowed: "
+                                    + ", ".join(per_candidate))
     return Spec(path=str(path), name=shape.name or path.stem, family=shape.family,
                 title=shape.title, description=shape.description,
                 parameters=_parameters(path, family, shape),
                 variables=_variables(path, family, shape),
                 objectives=_objectives(path, family, shape),
                 constraints=_constraints(path, family, shape),
-                study=_study(path, shape))
+                study=_study(path, shape, tunes=bool(shape.variables)))
 
 
 def _parameters(path: Path, family: type[Family], shape: SpecFile) -> dict[str, float | str]:
@@ -277,6 +288,11 @@ def _parameters(path: Path, family: type[Family], shape: SpecFile) -> dict[str, 
             if raw not in p.choices:
                 raise SpecError(path, key, f"{raw!r} is not allowed; allowed: {', '.join(p.choices)}")
             values[p.name] = str(raw)
+        elif p.parse is not None:
+            try:
+                values[p.name] = p.parse(raw)
+            except ValueError as exc:
+                raise SpecError(path, key, str(exc)) from None
         else:
             values[p.name] = to_si(raw, p.unit, path, key)
     clash = set(shape.parameters) & set(shape.variables)
@@ -338,13 +354,19 @@ def _constraints(path: Path, family: type[Family], shape: SpecFile) -> list[Cons
     return out
 
 
-def _study(path: Path, shape: SpecFile) -> Study | None:
+def _study(path: Path, shape: SpecFile, tunes: bool) -> Study | None:
     if shape.study is None:
         return None
     for i, name in enumerate(shape.study.solvers):
         if not resolve(name, "solvers").exists():
             raise SpecError(path, f"study.solvers[{i}]", f"no solver preset {name!r}; "
                                                          f"{did_you_mean(name, preset_names())}")
+        algorithm = load_preset(name).algorithm
+        if not tunes and algorithm not in DESIGNS:
+            raise SpecError(path, f"study.solvers[{i}]", f"{name!r} ({algorithm}) tunes decision "
+                                                         "variables and this spec has none; give "
+                                                         "[variables] or use a design: "
+                                                         + ", ".join(sorted(DESIGNS)))
     s = shape.study
     return Study(solvers=list(s.solvers), repeats=s.repeats, budget=s.budget, first_seed=s.first_seed)
 

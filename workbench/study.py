@@ -23,6 +23,7 @@ from typing import Protocol
 
 from workbench.result import Result
 from workbench.solvers import SolverPreset, solve
+from workbench.solvers.base import DESIGNS
 from workbench.spec import Spec, SpecError
 from workbench.store import Key, Store
 
@@ -41,9 +42,9 @@ class Run:
 
 
 def plan(spec: Spec, presets: Iterable[SolverPreset], seeds: Iterable[int]) -> list[Run]:
-    """Every preset x every seed, presets outermost."""
+    """Every preset x every seed, presets outermost; a design (deterministic) runs on the first seed only."""
     seeds = list(seeds)
-    return [Run(spec, p, s) for p in presets for s in seeds]
+    return [Run(spec, p, s) for p in presets for s in (seeds[:1] if p.algorithm in DESIGNS else seeds)]
 
 
 def execute(run: Run) -> Result:

@@ -26,6 +26,7 @@ __all__ = [
     "OUTPUTS",
     "actuator_nominal",
     "actuator_weight",
+    "check_weight",
     "comfort_target",
     "handling_target",
     "suspension_plant",
@@ -75,18 +76,18 @@ def _siso_tf(w: control.LTI | float, name: str) -> control.TransferFunction:
     return w if isinstance(w, control.TransferFunction) else control.tf(w)
 
 
-def _check_weight(w: control.TransferFunction, name: str) -> control.StateSpace:
+def check_weight(w: control.TransferFunction, name: str) -> control.StateSpace:
     """Return ``w`` as a state space, or raise ``ValueError`` if it is improper or unstable."""
     num = np.trim_zeros(np.atleast_1d(np.asarray(w.num[0][0], dtype=float)), "f")
     den = np.trim_zeros(np.atleast_1d(np.asarray(w.den[0][0], dtype=float)), "f")
     if num.size > den.size:
         raise ValueError(
-            f"{name} is not proper (numerator degree {num.size - 1} > denominator degree {den.size - 1}): {w}"
+            f"{name} is not proper (numerator degree {num.size - 1} > denominator degree {den.size - 1})"
         )
     poles = np.roots(den) if den.size > 1 else np.zeros(0)
     if np.any(poles.real >= 0):
         worst = poles[np.argmax(poles.real)]
-        raise ValueError(f"{name} is not stable (pole at {worst:.6g}): {w}")
+        raise ValueError(f"{name} is not stable (pole at {worst:.6g})")
     return control.ss(control.tf(num if num.size else [0.0], den))
 
 
@@ -156,7 +157,7 @@ def suspension_plant(
     signals = {"act": ("u", "fs"), "Wroad": ("d1", "r"), "Wact": ("u", "e1"), "Wsd": ("sd", "e3"),
                "Wab": ("ab", "e2")}
     systems = [
-        control.ss(_check_weight(w, names[key]), inputs=signals[key][0], outputs=signals[key][1], name=key)
+        control.ss(check_weight(w, names[key]), inputs=signals[key][0], outputs=signals[key][1], name=key)
         for key, w in blocks.items()
     ]
     car = quarter_car(params)

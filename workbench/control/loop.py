@@ -22,7 +22,8 @@ import numpy as np
 from workbench.control.interconnect import actuator_nominal
 from workbench.control.plant import QuarterCarParams, quarter_car
 
-__all__ = ["LOOP_INPUTS", "LOOP_OUTPUTS", "MEASUREMENTS", "actuated_quarter_car", "closed_loop"]
+__all__ = ["LOOP_INPUTS", "LOOP_OUTPUTS", "MEASUREMENTS", "actuated_quarter_car", "closed_loop",
+           "controller_from_record", "controller_record"]
 
 #: Inputs and outputs of :func:`actuated_quarter_car`, in order.
 LOOP_INPUTS = ("r", "u")
@@ -120,3 +121,23 @@ def closed_loop(
     ccl = np.hstack([c + d[:, 1:] @ ux, d[:, 1:] @ uk])
     dcl = d[:, :1] + d[:, 1:] @ ur
     return control.ss(acl, bcl, ccl, dcl, inputs=["r"], outputs=list(LOOP_OUTPUTS), name="closed_loop")
+
+
+def controller_record(controller: control.LTI) -> dict[str, object]:
+    """A controller as plain lists (``A``, ``B``, ``C``, ``D``, ``inputs``, ``outputs``) for a Result."""
+    k = control.ss(controller)
+    return {"A": np.asarray(k.A, dtype=float).tolist(), "B": np.asarray(k.B, dtype=float).tolist(),
+            "C": np.asarray(k.C, dtype=float).tolist(), "D": np.asarray(k.D, dtype=float).tolist(),
+            "inputs": list(MEASUREMENTS), "outputs": ["u"], "order": int(k.nstates)}
+
+
+def controller_from_record(record: dict[str, object]) -> control.StateSpace:
+    """The inverse of :func:`controller_record`."""
+    d = np.asarray(record["D"], dtype=float).reshape(1, len(MEASUREMENTS))
+    n = int(record.get("order", len(record["A"])))  # type: ignore[arg-type]
+    if n == 0:
+        return control.ss([], [], [], d, inputs=list(MEASUREMENTS), outputs=["u"])
+    return control.ss(np.asarray(record["A"], dtype=float).reshape(n, n),
+                      np.asarray(record["B"], dtype=float).reshape(n, len(MEASUREMENTS)),
+                      np.asarray(record["C"], dtype=float).reshape(1, n), d,
+                      inputs=list(MEASUREMENTS), outputs=["u"])

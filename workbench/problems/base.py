@@ -40,6 +40,9 @@ class Parameter:
     unit: str = ""
     description: str = ""
     choices: tuple[str, ...] = ()  # non-empty for categorical parameters
+    # for text parameters (a transfer function, a list of names): returns the canonical text or raises
+    # ValueError saying what is wrong and what is allowed
+    parse: Callable[[Any], str] | None = None
 
 
 @dataclass(frozen=True)
@@ -49,6 +52,7 @@ class Output:
     name: str
     unit: str = ""
     description: str = ""
+    per_design: bool = False  # computed once per finished design (Family.finish), not per candidate
 
 
 @dataclass(frozen=True)
@@ -156,6 +160,7 @@ class Family:
     name: ClassVar[str]
     description: ClassVar[str]
     equations: ClassVar[str] = ""  # book equation numbers the model implements
+    variables_optional: ClassVar[bool] = False  # True: a spec may have none (designs by synthesis)
     parameters: ClassVar[tuple[Parameter, ...]]
     outputs: ClassVar[tuple[Output, ...]]
 
@@ -179,6 +184,19 @@ class Family:
     def figures(self, problem: Problem, x_best: Mapping[str, float]) -> list[tuple[str, str]]:
         """Family-specific report figures as (caption, inline SVG) pairs."""
         return []
+
+    def design_section(self, problem: Problem, results: Any) -> dict[str, Any] | None:
+        """A report section comparing the runs' designs: ``{"intro", "columns", "rows", "figures"}``.
+
+        ``columns`` are ``(key, heading, unit)``; each row maps ``"solver"`` and
+        the keys to values; ``figures`` are (caption, inline SVG) pairs. None:
+        the family has no such section.
+        """
+        return None
+
+    def finish(self, problem: Problem, result: Any) -> Any:
+        """Complete a finished run's Result (a control family adds its controller and design metrics)."""
+        return result
 
     @classmethod
     def parameter(cls, name: str) -> Parameter:
@@ -355,9 +373,13 @@ class Problem:
     def active(self, x: Mapping[str, float], rtol: float = 1e-3) -> dict[str, dict[str, Any]]:
         """Each constraint's value at ``x``, its limit and whether it is active."""
         ev = self.evaluate_point(x)
+        return self.constraint_report({k: float(v[0]) for k, v in ev.outputs.items()}, rtol)
+
+    def constraint_report(self, outputs: Mapping[str, float], rtol: float = 1e-3) -> dict[str, dict[str, Any]]:
+        """Each constraint's value among ``outputs``, its limits and whether it is active."""
         report = {}
         for c in self.constraints:
-            value = float(ev.outputs[c.name][0])
+            value = float(outputs[c.name])
             limits = [lim for _, lim, _ in c.rows()]
             active = any(abs(value - lim) <= rtol * self._scale(lim) for lim in limits)
             report[c.name] = {"value": value, "lower": c.lower, "upper": c.upper,

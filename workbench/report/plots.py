@@ -105,18 +105,28 @@ def _colors(keys: Mapping[str, object], colors: Mapping[str, str] | None) -> dic
     return {k: (colors or {}).get(k, f"C{i % 8}") for i, k in enumerate(keys)}
 
 
-@_styled
 def transmissibility_svg(freq: np.ndarray, curves: Mapping[str, np.ndarray], ylabel: str) -> str:
-    """Frequency-response magnitudes on log-log axes.
+    """Frequency-response magnitudes (label → magnitude at ``freq`` in Hz) on log-log axes."""
+    return lines_svg({k: (freq, np.abs(np.asarray(v, dtype=float))) for k, v in curves.items()},
+                     xlabel="frequency (Hz)", ylabel=ylabel)
+
+
+@_styled
+def lines_svg(curves: Mapping[str, tuple[np.ndarray, np.ndarray]], *, xlabel: str, ylabel: str,
+              xscale: str = "log", yscale: str = "log",
+              colors: Mapping[str, str] | None = None) -> str:
+    """Curves (label → ``(x, y)``, each its own abscissa) on one axes.
 
     Parameters
     ----------
-    freq
-        Frequencies in Hz, shape ``(n,)``, positive.
     curves
-        Label (e.g. ``"baseline"``, ``"optimised"``) to magnitude, each shape ``(n,)``.
-    ylabel
-        Y-axis label, with units.
+        Label to the curve's ``x`` and ``y`` (same shape).
+    xlabel, ylabel
+        Axis labels, with units.
+    xscale, yscale
+        ``"log"`` or ``"linear"``.
+    colors
+        Label to colour; the colour cycle for labels it does not name.
 
     Returns
     -------
@@ -124,11 +134,13 @@ def transmissibility_svg(freq: np.ndarray, curves: Mapping[str, np.ndarray], yla
         The ``<svg>`` element.
     """
     fig, ax = _figure()
-    freq = np.asarray(freq, dtype=float)
-    for label, mag in curves.items():
-        f, m = _subsample(freq, np.abs(np.asarray(mag, dtype=float)))
-        ax.loglog(f, m, label=label, linewidth=1.4)
-    ax.set_xlabel("frequency (Hz)")
+    cmap = _colors(curves, colors)
+    for label, (x, y) in curves.items():
+        xs, ys = _subsample(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+        ax.plot(xs, ys, label=label, linewidth=1.4, color=cmap[label])
+    ax.set_xscale(xscale)
+    ax.set_yscale(yscale)
+    ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     if curves:
         ax.legend(frameon=False)

@@ -62,6 +62,7 @@ def render_run(problem: Problem, result: Result, out_dir: Path,
         figures.append(_pareto_figure(problem, [result], reference=None))
     page = _template("run.html").render(
         title=_title(problem), problem=problem_view(problem), run=solution_view(problem, result),
+        designs=_design_section(problem, [result]),
         figures=figures,
         provenance=provenance_view(problem, [result], {result.solver: preset} if preset else {}))
     return _write(out_dir, page)
@@ -109,6 +110,7 @@ def render_comparison(problem: Problem, results: Sequence[Result], out_dir: Path
         figures.append(_ecdf_figure(results, table, colors))
     page = _template("comparison.html").render(
         title=_title(problem), problem=problem_view(problem), multi=multi, reference=reference,
+        designs=_design_section(problem, results),
         table=table, runs=runs, failed=[r for r in runs if not r["feasible"]],
         location=location_view(problem, table, best) if best and not multi else None,
         certification=statistics.certification(problem, results, _gradient_solvers(results, presets)),
@@ -269,6 +271,13 @@ def _baseline_outputs(problem: Problem) -> dict[str, float]:
     if ev.domain[0] > 0:
         return {}
     return {k: float(v[0]) for k, v in ev.outputs.items()}
+
+
+def _design_section(problem: Problem, results: Sequence[Result]) -> dict[str, Any] | None:
+    section = problem.family.design_section(problem, results)
+    if section is not None:
+        section = {**section, "figures": [(c, Markup(svg)) for c, svg in section["figures"]]}
+    return section
 
 
 def _family_figures(problem: Problem, result: Result) -> list[tuple[str, Markup]]:

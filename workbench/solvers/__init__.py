@@ -45,8 +45,8 @@ def solve(problem: Problem, preset: SolverPreset, seed: int) -> Result:
         result = Result(problem=problem.name, spec_sha256=problem.spec_sha256, solver=preset.name,
                         preset_sha256=preset.sha256, seed=int(seed), status="failed",
                         message=f"{type(exc).__name__}: {exc}", workbench_version=__version__)
-    result.wall_time_s = time.perf_counter() - t0
-    return result
+    result.wall_time_s = time.perf_counter() - t0  # the solver's time; the family's metrics come after
+    return problem.family.finish(problem, result)
 
 
 def _import_adapters() -> None:

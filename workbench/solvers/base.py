@@ -77,17 +77,25 @@ ALGORITHMS: dict[str, tuple[Adapter, str, bool]] = {}  # name -> (adapter, descr
 OPTIONS: dict[str, dict[str, Option]] = {}  # name -> the options the algorithm accepts
 Consistency = Callable[[dict[str, Any], int], None]  # (resolved options, budget) -> raise ValueError
 CHECKS: dict[str, Consistency] = {}  # name -> the check of options taken together
+DESIGNS: set[str] = set()  # algorithms that design a controller directly, without decision variables
+Precheck = Callable[[Problem, dict[str, Any]], None]  # (problem, resolved options) -> raise ValueError
+PRECHECKS: dict[str, Precheck] = {}  # name -> a check of the preset against the problem, before a study
 
 
 def register(name: str, description: str, multi_objective: bool = False,
              options: Mapping[str, Option] | None = None,
-             consistent: Consistency | None = None) -> Callable[[Adapter], Adapter]:
+             consistent: Consistency | None = None, design: bool = False,
+             precheck: Precheck | None = None) -> Callable[[Adapter], Adapter]:
     """Decorator: make an adapter available as ``algorithm = name`` in presets.
 
     ``options`` lists what ``preset.options`` may hold; :func:`resolve_options`
     checks presets against it, then calls ``consistent(options, budget)`` (if
     given) for rules that involve several options or the budget, which raises
-    ``ValueError`` saying what is wrong.
+    ``ValueError`` saying what is wrong. ``design=True`` marks a controller
+    synthesis (H∞, μ, LQG, MPC) that needs no decision variables (and, being
+    deterministic, runs once per study). ``precheck(problem, options)`` refuses
+    a preset that cannot work on a problem (an infeasible γ range) before
+    anything runs, by raising ``ValueError``.
     """
 
     def wrap(fn: Adapter) -> Adapter:
@@ -95,6 +103,10 @@ def register(name: str, description: str, multi_objective: bool = False,
         OPTIONS[name] = dict(options or {})
         if consistent is not None:
             CHECKS[name] = consistent
+        if design:
+            DESIGNS.add(name)
+        if precheck is not None:
+            PRECHECKS[name] = precheck
         return fn
 
     return wrap

@@ -1,0 +1,71 @@
+"""Bad control input in a spec or preset: one line naming file and key, exit 2, nothing run."""
+
+from __future__ import annotations
+
+import pytest
+
+from tests.conftest import REPO
+
+SPEC = (REPO / "problems" / "active_suspension_hinf.toml").read_text()
+
+CASES = [
+    ("improper weight", 'actuator_weight = "0.8*(s + 50)"',
+     ["parameters.actuator_weight", "is not proper (numerator degree 1 > denominator degree 0)"]),
+    ("unstable weight", 'comfort_target = "0.4*(s/0.45 + 1)/(s/150 - 1)"',
+     ["parameters.comfort_target", "is not stable (pole at 150)"]),
+    ("not a transfer function", 'handling_target = "exp(-s)"',
+     ["parameters.handling_target", "is not a rational function of s", "allowed: numbers, s"]),
+    ("measured output that does not exist", 'measurements = "sd, body_velocity"',
+     ["parameters.measurements", "'body_velocity' is not an output of the plant", "allowed: xb, sd, ab"]),
+    ("uncertainty block of wrong dimensions", 'uncertainty = "actuator:2x2"',
+     ["parameters.uncertainty", "uncertainty block 'actuator' is 1x1", "got '2x2'"]),
+    ("unknown uncertainty block", 'uncertainty = "tyre"',
+     ["parameters.uncertainty", "unknown uncertainty block 'tyre'", "allowed: actuator"]),
+    ("design output as a tuning objective", None,
+     ["objectives.hinf_norm", "computed once per finished design", "allowed: accel_rms"]),
+    ("tuning solver without variables", 'solvers = ["ga", "passive"]',
+     ["study.solvers[0]", "'ga' (pymoo.ga) tunes decision variables and this spec has none"]),
+]
+
+
+def _spec(edit: str | None) -> str:
+    if edit is None:  # give the design-only spec a decision variable
+        return SPEC.replace("[objectives.hinf_norm]", '[variables.kd_sd]\nlower = "0 N*s/m"\n'
+                            'upper = "5 kN*s/m"\n\n[objectives.hinf_norm]')
+    key = edit.split(" = ")[0]
+    if key == "solvers":
+        return SPEC.replace(SPEC[SPEC.index("solvers = "):].splitlines()[0], edit)
+    return SPEC.replace("[parameters]\n", f"[parameters]\n{edit}\n", 1)
+
+
+@pytest.mark.parametrize("label,edit,expected", CASES, ids=[c[0] for c in CASES])
+def test_bad_control_spec_is_one_clear_line(tmp_path, cli, label, edit, expected):
+    path = tmp_path / "bad.toml"
+    path.write_text(_spec(edit))
+    proc = cli("validate", str(path))
+    assert proc.returncode == 2, (proc.stdout, proc.stderr)
+    assert "Traceback" not in proc.stderr + proc.stdout
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith(f"error: {path}: ")
+    for part in expected:
+        assert part in lines[0], lines[0]
+
+
+def test_infeasible_gamma_range_is_refused_before_anything_runs(tmp_path, cli):
+    """The balanced design cannot reach γ = 0.5 (its optimum is about 0.67): refused, no store written."""
+    solvers = tmp_path / "solvers"
+    solvers.mkdir()
+    (solvers / "hinf_tight.toml").write_text('name = "hinf_tight"\nalgorithm = "hinf"\n\n[options]\n'
+                                             'beta = 0.5\ngamma_max = 0.5\n')
+    spec = tmp_path / "tight.toml"
+    spec.write_text(SPEC.replace(SPEC[SPEC.index("solvers = "):].splitlines()[0],
+                                 'solvers = ["hinf_tight"]'))
+    out = tmp_path / "out"
+    proc = cli("compare", str(spec), "--out", str(out), cwd=tmp_path)
+    assert proc.returncode == 2, (proc.stdout, proc.stderr)
+    line = proc.stderr.strip()
+    assert "\n" not in line and "Traceback" not in line
+    assert "hinf_tight.toml: options: gamma_max = 0.5 is infeasible" in line, line
+    assert "smallest verified γ 0.67" in line, line
+    assert not (out / "results.sqlite").exists()

@@ -1,0 +1,324 @@
+"""Active-suspension control family (book Sec. 5.4, Eq. 5.49–5.52).
+
+One physical loop (:mod:`workbench.control.loop`: the quarter car, the nominal
+actuator, a controller reading suspension deflection and body acceleration)
+judged two ways:
+
+- **per candidate** (vectorised, CasADi-differentiable): the gains of a
+  fixed-structure controller (:mod:`workbench.control.fixed_structure`, the
+  book's ICA "country" [KP, KI, KD], Eq. 5.35) are decision variables; the exact
+  RMS responses on an ISO 8608 road (:mod:`workbench.control.stochastic`) and
+  the closed-loop spectral abscissa are the outputs any solver optimises;
+- **per design** (:meth:`ActiveSuspension.finish`, once per finished run):
+  every controller — fixed-structure or synthesised (H∞, μ, LQG: the design
+  solvers of :mod:`workbench.solvers.control_designs`) — gets the same
+  metrics: the nominal weighted H∞ norm at the spec's blend β, μ for robust
+  stability and performance with the actuator uncertainty
+  (:mod:`workbench.control.robust`), the worst-case gain, peaks on the
+  reference bump (:mod:`workbench.control.response`) and the H2 bound
+  (:mod:`workbench.control.lqg`): how close the design's comfort comes to the
+  best any controller achieves at its road-holding level.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Any
+
+import control
+import numpy as np
+
+from workbench.control import loop
+from workbench.control.interconnect import ROAD_WEIGHT, suspension_plant
+from workbench.control.plant import QuarterCarParams
+from workbench.control.weights import parse_transfer_function, parse_weight
+from workbench.problems.base import DomainCheck, Family, Output, Parameter, Problem
+
+GRAVITY = 9.80665
+CARS = {"reference": QuarterCarParams.reference, "book": QuarterCarParams.book}
+PLANT_OUTPUTS = ("xb", "sd", "ab", "tyre_deflection", "fs")
+UNCERTAINTY_BLOCKS = {"actuator": 1}  # name -> size of the complex full block it is
+
+
+def _measurements(text: Any) -> str:
+    names = [n.strip() for n in str(text).split(",") if n.strip()]
+    for n in names:
+        if n not in PLANT_OUTPUTS:
+            raise ValueError(f"{n!r} is not an output of the plant; allowed: {', '.join(PLANT_OUTPUTS)}")
+    if tuple(names) != loop.MEASUREMENTS:
+        raise ValueError(f"the designs measure exactly {', '.join(loop.MEASUREMENTS)} (in that order); "
+                         f"got {', '.join(names) or 'nothing'}")
+    return ", ".join(names)
+
+
+def _uncertainty(text: Any) -> str:
+    """``"actuator"`` or ``"actuator:1x1"``: the blocks of Δ and their sizes."""
+    blocks = []
+    for item in [b.strip() for b in str(text).split(",") if b.strip()]:
+        name, _, size = item.partition(":")
+        name = name.strip()
+        if name not in UNCERTAINTY_BLOCKS:
+            raise ValueError(f"unknown uncertainty block {name!r}; allowed: {', '.join(UNCERTAINTY_BLOCKS)}")
+        n = UNCERTAINTY_BLOCKS[name]
+        if size and size.replace(" ", "") != f"{n}x{n}":
+            raise ValueError(f"uncertainty block {name!r} is {n}x{n} (one actuator input, one output); "
+                             f"got {size.strip()!r}")
+        blocks.append(name)
+    if not blocks:
+        raise ValueError(f"needs at least one uncertainty block; allowed: {', '.join(UNCERTAINTY_BLOCKS)}")
+    return ", ".join(blocks)
+
+
+def _weight(name: str):
+    return lambda text: parse_weight(text, name)
+
+
+@dataclass(frozen=True)
+class ControlSetup:
+    """What a design needs from the spec: the car, the road, the weights and the uncertainty."""
+
+    car: QuarterCarParams
+    road_class: str
+    speed: float
+    beta: float
+    actuator_weight: str
+    handling_target: str
+    comfort_target: str
+    uncertainty_weight: str
+
+    def plant(self, beta: float | None = None) -> control.StateSpace:
+        """The weighted generalised plant for blend ``beta`` (the spec's by default)."""
+        return suspension_plant(self.beta if beta is None else beta, self.car,
+                                w_act=parse_transfer_function(self.actuator_weight),
+                                target_sd=parse_transfer_function(self.handling_target),
+                                target_ab=parse_transfer_function(self.comfort_target), w_road=ROAD_WEIGHT)
+
+    @cached_property
+    def static_wheel_load(self) -> float:
+        return (self.car.mb + self.car.mw) * GRAVITY
+
+
+GAINS = (
+    Parameter("kp_sd", 0.0, "N/m", "proportional gain on suspension deflection (KP)"),
+    Parameter("ki_sd", 0.0, "N/(m*s)", "integral gain on suspension deflection (KI)"),
+    Parameter("kd_sd", 0.0, "N*s/m", "derivative gain on suspension deflection (KD)"),
+    Parameter("kp_ab", 0.0, "N*s^2/m", "proportional gain on body acceleration"),
+    Parameter("ki_ab", 0.0, "N*s/m", "integral gain on body acceleration (skyhook-like)"),
+    Parameter("kd_ab", 0.0, "N*s^3/m", "derivative gain on body acceleration"),
+)
+
+
+class ActiveSuspension(Family):
+    name = "active_suspension"
+    description = ("Active quarter-car suspension: fixed-structure gains or synthesised controllers "
+                   "(H∞, μ, LQG, MPC) judged on one loop")
+    equations = ("Eq. 5.49–5.52 (plant), 5.35 (ICA country [KP, KI, KD]); ISO 8608 road, ISO 2631-1 Wk; "
+                 "reference/active-suspension.md")
+    variables_optional = True
+    parameters = (
+        Parameter("car", "reference", "", "quarter-car parameter set: reference (300/60 kg, "
+                  "16/190 kN/m) or book (400/50 kg, 15/200 kN/m)", tuple(CARS)),
+        Parameter("road_class", "C", "", "ISO 8608 road class for the RMS responses", tuple("ABCDEFGH")),
+        Parameter("speed", 20.0, "m/s", "forward speed over the random road"),
+        Parameter("beta", 0.5, "", "blend of the weighted H∞ and μ metrics: 0.01 comfort … 0.99 handling"),
+        Parameter("actuator_weight", "0.8*(s + 50)/(s + 500)", "", "Wact, control effort weight",
+                  parse=_weight("actuator_weight")),
+        Parameter("handling_target", "0.04*(s/8 + 1)/(s/80 + 1)", "", "road → sd target; Wsd = β/target",
+                  parse=_weight("handling_target")),
+        Parameter("comfort_target", "0.4*(s/0.45 + 1)/(s/150 + 1)", "", "road → ab target; "
+                  "Wab = (1 − β)/target", parse=_weight("comfort_target")),
+        Parameter("uncertainty_weight", "(3*s + 46.2910049886276*0.4)/(s + 46.2910049886276)", "",
+                  "Wunc of Act = ActNom (1 + Wunc Δ): makeweight(0.40, 15, 3)",
+                  parse=_weight("uncertainty_weight")),
+        Parameter("uncertainty", "actuator", "", "blocks of Δ (name or name:NxN)", parse=_uncertainty),
+        Parameter("measurements", "sd, ab", "", "measured plant outputs the controller reads",
+                  parse=_measurements),
+        Parameter("derivative_filter", 0.002, "s", "time constant τ of the derivative terms s/(τ s + 1)"),
+        *GAINS,
+    )
+    outputs = (
+        Output("accel_rms", "m/s^2", "RMS body acceleration on the ISO 8608 road"),
+        Output("accel_wk_rms", "m/s^2", "ISO 2631-1 Wk weighted RMS body acceleration"),
+        Output("travel_rms", "m", "RMS suspension deflection"),
+        Output("travel_3sigma", "m", "3 x RMS suspension deflection, compared with the rattle space"),
+        Output("tyre_load_rms", "N", "RMS dynamic tyre load"),
+        Output("tyre_load_ratio", "", "RMS dynamic tyre load / static wheel load"),
+        Output("force_rms", "N", "RMS actuator force"),
+        Output("spectral_abscissa", "1/s", "largest real part of the closed-loop poles (< 0: stable)"),
+        Output("hinf_norm", "", "nominal closed-loop H∞ norm of the weighted plant at β", per_design=True),
+        Output("mu_rs_peak", "", "peak μ upper bound, robust stability (actuator uncertainty)",
+               per_design=True),
+        Output("mu_rp_peak", "", "peak μ upper bound, robust performance at β", per_design=True),
+        Output("worst_case_gain", "", "worst-case weighted gain over the uncertain actuators (lower bound)",
+               per_design=True),
+        Output("bump_travel_peak", "m", "peak suspension deflection on the reference bump", per_design=True),
+        Output("bump_accel_peak", "m/s^2", "peak body acceleration on the reference bump", per_design=True),
+        Output("bump_force_peak", "N", "peak actuator force on the reference bump", per_design=True),
+        Output("bump_tyre_load_peak", "N", "peak dynamic tyre load on the reference bump", per_design=True),
+        Output("h2_bound_accel_rms", "m/s^2", "smallest RMS body acceleration any controller reaches "
+               "at this design's RMS tyre load (full-state H2 bound)", per_design=True),
+        Output("comfort_to_bound", "", "H2 bound / this design's RMS body acceleration (1 = optimal)",
+               per_design=True),
+    )
+
+    # ------------------------------------------------------------ set-up
+    def setup(self, problem: Problem) -> ControlSetup:
+        v = problem.parameters
+        return ControlSetup(car=CARS[str(v["car"])](), road_class=str(v["road_class"]),
+                            speed=float(v["speed"]), beta=float(v["beta"]),
+                            actuator_weight=str(v["actuator_weight"]),
+                            handling_target=str(v["handling_target"]),
+                            comfort_target=str(v["comfort_target"]),
+                            uncertainty_weight=str(v["uncertainty_weight"]))
+
+    # ------------------------------------------------------- per design
+    def finish(self, problem: Problem, result: Any) -> Any:
+        """Measure the run's controller (synthesised, or built from the tuned gains) with every metric.
+
+        A design result (no decision variables) also gets its objectives and
+        constraints from these metrics, and is ``infeasible`` when its loop is
+        unstable or a constraint is violated.
+        """
+        if result.status == "failed":
+            return result
+        if not result.controller and result.x:
+            result.controller = loop.controller_record(self.controller(problem, result.x))
+        if not result.controller:
+            return result  # a design that is not LTI (MPC) measured itself
+        k = loop.controller_from_record(result.controller)
+        metrics = design_metrics(self.setup(problem), k)
+        result.outputs = {**metrics, **result.outputs} if result.x else metrics
+        if not result.x:
+            judge_design(problem, result)
+        return result
+
+    # ------------------------------------------------------------ report
+    def design_section(self, problem: Problem, results: Any) -> dict[str, Any] | None:
+        """The designs side by side: metrics table, Bode magnitudes, bump responses, μ over frequency."""
+        from workbench.control import response
+        from workbench.report.plots import lines_svg
+
+        best = _best_per_solver(problem, results)
+        if not best:
+            return None
+        setup = self.setup(problem)
+        rows = []
+        for solver, r in best.items():
+            row = {"solver": solver, **{k: r.outputs.get(k) for k, _, _ in DESIGN_COLUMNS}}
+            row["own_hinf"] = r.certificate.get("achieved_hinf")
+            row["order"] = r.controller.get("order") if r.controller else None
+            rows.append(row)
+        omega = np.logspace(-1, np.log10(300.0), 300)
+        designs = {"passive (open loop)": None} | {s: loop.controller_from_record(r.controller)
+                                                    for s, r in best.items() if r.controller}
+        bode = {s: response.frequency_response(k, omega, params=setup.car) for s, k in designs.items()}
+        times = {s: response.time_response(k, params=setup.car) for s, k in designs.items()}
+        times |= {s: response.TimeResponse(**{k: np.asarray(v) for k, v in r.certificate["bump"].items()})
+                  for s, r in best.items() if "bump" in r.certificate}
+        figures = [(f"Road → {label}: magnitude, passive vs each design.",
+                    lines_svg({s: (b.omega, getattr(b, key)) for s, b in bode.items()},
+                              xlabel="frequency (rad/s)", ylabel=ylabel))
+                   for key, label, ylabel in (("xb", "body travel", "|xb / r| (m/m)"),
+                                              ("sd", "suspension deflection", "|sd / r| (m/m)"),
+                                              ("ab", "body acceleration", "|ab / r| (m/s² per m)"))]
+        figures += [(f"{label} on the bump r(t) = 0.025 (1 − cos 8πt), 0 ≤ t ≤ 0.25 s.",
+                     lines_svg({s: (tr.t, scale * getattr(tr, key)) for s, tr in times.items()},
+                               xlabel="time (s)", ylabel=ylabel, xscale="linear", yscale="linear"))
+                    for key, label, ylabel, scale in (("sd", "Suspension deflection", "sd (mm)", 1e3),
+                                                      ("ab", "Body acceleration", "ab (m/s²)", 1.0),
+                                                      ("fs", "Actuator force", "fs (kN)", 1e-3))]
+        curves = {s: (np.asarray(r.certificate["mu"]["omega"]), np.asarray(r.certificate["mu"]["rp_upper"]))
+                  for s, r in best.items() if "mu" in r.certificate}
+        if curves:
+            figures.append((f"Robust performance μ (upper bound) over frequency, β = {setup.beta:g}, "
+                            "actuator uncertainty; below 1 the performance holds for every actuator in "
+                            "the set.", lines_svg(curves, xlabel="frequency (rad/s)", ylabel="μ (RP)",
+                                                  yscale="linear")))
+        return {"intro": DESIGN_INTRO.format(beta=setup.beta, road=setup.road_class, speed=setup.speed),
+                "columns": [("own_hinf", "H∞ at own β", ""), *DESIGN_COLUMNS, ("order", "order", "")],
+                "rows": rows, "figures": figures}
+
+
+DESIGN_COLUMNS = (
+    ("hinf_norm", "H∞ at spec β", ""), ("mu_rs_peak", "μ RS peak", ""), ("mu_rp_peak", "μ RP peak", ""),
+    ("worst_case_gain", "worst-case gain ≥", ""), ("accel_rms", "RMS ab", "m/s^2"),
+    ("accel_wk_rms", "RMS ab, Wk", "m/s^2"), ("travel_rms", "RMS sd", "m"),
+    ("tyre_load_rms", "RMS tyre load", "N"), ("force_rms", "RMS force", "N"),
+    ("h2_bound_accel_rms", "H2 bound RMS ab", "m/s^2"), ("comfort_to_bound", "bound / RMS ab", ""),
+    ("bump_travel_peak", "bump sd peak", "m"), ("bump_accel_peak", "bump ab peak", "m/s^2"),
+    ("bump_force_peak", "bump force peak", "N"),
+)
+DESIGN_INTRO = ("The best run of each solver, measured on one loop (reference quarter car, nominal actuator). "
+                "H∞ at own β: the norm the design achieves on its own weights (verified independently of the "
+                "synthesis); at spec β: on the spec's weights (β = {beta:g}). μ: peak upper bounds with the "
+                "actuator uncertainty (robust stability, robust performance; < 1 holds for the whole set). "
+                "RMS on an ISO 8608 class {road} road at {speed:g} m/s. H2 bound: the smallest RMS body "
+                "acceleration any controller reaches at the design's RMS tyre load; bound / RMS ab = 1 is "
+                "optimal comfort at that road holding. Bump peaks: the reference bump.")
+
+
+def _best_per_solver(problem: Problem, results: Any) -> dict[str, Any]:
+    """Each solver's best feasible run (by the first objective), in the order solvers first appear."""
+    best: dict[str, Any] = {}
+    sign = problem.sign[0] if problem.n_obj else 1.0
+    for r in results:
+        if not r.ok or not r.outputs:
+            continue
+        value = sign * r.objectives.get(problem.objectives[0].name, np.inf) if problem.n_obj else 0.0
+        if r.solver not in best or value < sign * best[r.solver].objectives.get(problem.objectives[0].name,
+                                                                                    np.inf):
+            best[r.solver] = r
+    return best
+
+
+def judge_design(problem: Problem, result: Any) -> None:
+    """Objectives, constraints and status of a design result from its ``outputs``."""
+    from workbench.problems.base import FEASIBILITY_TOL
+
+    out = result.outputs
+    if out["spectral_abscissa"] >= 0:
+        result.status = "infeasible"
+        result.message = f"closed loop unstable (pole with real part {out['spectral_abscissa']:.4g} 1/s)"
+        return
+    result.objectives = {o.name: float(out[o.name]) for o in problem.objectives}
+    result.constraints = problem.constraint_report(out)
+    ineq, eq = problem.constraint_rows()
+    violated = [c.name for c, _, lim, s in ineq if s * (out[c.name] - lim) / problem._scale(lim) > FEASIBILITY_TOL]
+    violated += [c.name for c, _, lim, _ in eq if abs(out[c.name] - lim) / problem._scale(lim) > FEASIBILITY_TOL]
+    if violated:
+        result.status = "infeasible"
+        result.message = "violates " + ", ".join(violated)
+
+
+def design_metrics(setup: ControlSetup, controller: control.LTI) -> dict[str, float]:
+    """Every output of :class:`ActiveSuspension` for one controller (NaN where a loop is unstable)."""
+    from workbench.control import lqg, response, robust, stochastic
+    from workbench.control.hinf import lower_lft
+    from workbench.control.norms import hinf_norm
+
+    cl = loop.closed_loop(controller, setup.car)
+    abscissa = float(np.max(np.linalg.eigvals(np.asarray(cl.A, dtype=float)).real))
+    out = {o.name: float("nan") for o in ActiveSuspension.outputs}
+    out["spectral_abscissa"] = abscissa
+    if abscissa >= 0:
+        return out
+    rms = stochastic.road_rms(controller, setup.car, setup.road_class, setup.speed)
+    out.update({k: float(rms[k]) for k in ("accel_rms", "accel_wk_rms", "travel_rms", "tyre_load_rms",
+                                            "force_rms")})
+    out["travel_3sigma"] = 3.0 * out["travel_rms"]
+    out["tyre_load_ratio"] = out["tyre_load_rms"] / setup.static_wheel_load
+    weighted = lower_lft(setup.plant(), control.ss(controller), len(loop.MEASUREMENTS), 1)
+    out["hinf_norm"] = hinf_norm(weighted).norm
+    ra = robust.robust_analysis(controller, setup.beta, params=setup.car)
+    out["mu_rs_peak"], out["mu_rp_peak"] = ra.rs_peak, ra.rp_peak
+    out["worst_case_gain"] = ra.worst_case_lower
+    peaks = response.time_response(controller, params=setup.car).peaks()
+    out.update(bump_travel_peak=peaks["sd_peak"], bump_accel_peak=peaks["ab_peak"],
+               bump_force_peak=peaks["fs_peak"], bump_tyre_load_peak=peaks["tyre_load_peak"])
+    bound = lqg.h2_bound(out["tyre_load_rms"], params=setup.car, road_class=setup.road_class,
+                         speed=setup.speed)
+    out["h2_bound_accel_rms"] = bound.accel_rms
+    out["comfort_to_bound"] = bound.accel_rms / out["accel_rms"]
+    return out
