@@ -1,0 +1,434 @@
+"""LQR, LQG (H2 output feedback) and the H2 comfort bound of the active suspension on an ISO 8608 road.
+
+The plant is :class:`workbench.control.stochastic.RoadPlant`: the actuated
+quarter car (book Sec. 5.4, Eq. 5.49–5.52, nominal actuator
+``ActNom = 1/(s/60 + 1)``) in road-relative coordinates, driven by white road
+velocity of intensity ``q`` (:func:`stochastic.road_intensity`). The cost is
+
+    J = E[ab²] + λ E[F_t²] + μ E[sd²] + ρ E[(f u)²]
+
+(``F_t`` dynamic tyre load in N, ``f u`` the commanded force in N). Body
+acceleration depends on the actuator force, so with an actuator that has
+feedthrough the control enters the cost directly: the cross term ``N`` of
+``Q = Czᵀ W Cz``, ``N = Czᵀ W Dzu``, ``R = Dzuᵀ W Dzu`` is kept. With
+``weighting="wk"`` the acceleration is the ISO 2631-1 Wk-filtered one: the 8
+filter states are appended to the plant (and become controller states).
+
+Full-state LQ with white noise is optimal among *all* causal controllers that
+know the state, with optimal cost ``J* = q Bwᵀ P Bw`` (``P`` the stabilising
+Riccati solution). That makes :func:`h2_bound` a certificate: by weak duality
+``E[ab²] ≥ J*(λ, μ, ρ) − λ T² − μ S² − ρ U²`` for every controller with
+tyre-load RMS ``≤ T``, travel RMS ``≤ S`` and command RMS ``≤ U``, and every
+``λ, μ, ρ ≥ 0``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Any
+
+import control
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+
+from workbench.control import stochastic as st
+from workbench.control.interconnect import AB_NOISE, SD_NOISE
+from workbench.control.plant import QuarterCarParams
+from workbench.models import iso2631
+
+__all__ = ["IDEAL_ACTUATOR", "H2Bound", "LQGDesign", "LQRDesign", "h2_bound", "lqg_design",
+           "lqr_design", "weighted_plant"]
+
+#: The actuator without dynamics, ``fs = u``: the limit the nominal one approaches under unlimited effort.
+IDEAL_ACTUATOR = control.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[1.0]])
+#: Relative tolerance of the multiplier roots of :func:`h2_bound` (on the RMS values).
+BOUND_RTOL = 1e-12
+_WEIGHTINGS = ("plain", "wk")
+_LOG_RANGE = (-40.0, 40.0)  # search range of log(multiplier / scale)
+
+
+def weighted_plant(plant: st.RoadPlant, weighting: str = "plain") -> st.RoadPlant:
+    """The design plant: ``plant`` itself, or with the Wk filter on ``ab`` appended (``"wk"``).
+
+    Parameters
+    ----------
+    plant : RoadPlant
+        From :func:`stochastic.road_plant`.
+    weighting : {"plain", "wk"}
+        ``"wk"``: states ``(x, x_wk)``, ``x_wk' = Af x_wk + Bf (C_ab x + D_ab u)``,
+        and the first performance row becomes the Wk-weighted acceleration
+        ``Cf x_wk`` (ISO 2631-1, :func:`iso2631.wk_state_space`).
+
+    Returns
+    -------
+    RoadPlant
+        Same outputs as :data:`stochastic.PERFORMANCE`, first row possibly weighted.
+    """
+    if weighting not in _WEIGHTINGS:
+        raise ValueError(f"weighting must be one of {_WEIGHTINGS}, got {weighting!r}")
+    if weighting == "plain":
+        return plant
+    Af, Bf, Cf, _ = (np.asarray(m) for m in iso2631.wk_state_space())
+    n, nf = plant.n_states, Af.shape[0]
+    A = np.block([[plant.A, np.zeros((n, nf))], [Bf @ plant.Cz[:1], Af]])
+    Cz = np.hstack([plant.Cz, np.zeros((plant.Cz.shape[0], nf))])
+    Cz[0] = np.concatenate([np.zeros(n), Cf[0]])
+    Dzu = plant.Dzu.copy()
+    Dzu[0] = 0.0
+    return replace(plant, A=A, Bw=np.vstack([plant.Bw, np.zeros((nf, 1))]),
+                   Bu=np.vstack([plant.Bu, Bf @ plant.Dzu[:1]]), Cz=Cz, Dzu=Dzu,
+                   Cy=np.hstack([plant.Cy, np.zeros((plant.Cy.shape[0], nf))]))
+
+
+@dataclass(frozen=True)
+class LQRDesign:
+    """Full-state LQ optimum ``u = -F x`` on a (possibly Wk-augmented) road plant.
+
+    Attributes
+    ----------
+    gain : numpy.ndarray
+        ``F``, ``(1, n)`` (kN per unit state); states of :attr:`design_plant`.
+    riccati : numpy.ndarray
+        Stabilising solution ``P`` of the control Riccati equation.
+    cost : float
+        ``J* = q Bwᵀ P Bw``: the smallest ``E[ab²] + λ E[F_t²] + μ E[sd²] + ρ E[(f u)²]``
+        of any causal controller knowing the state.
+    weights : tuple of float
+        ``(λ, μ, ρ)``: tyre-load, travel and command weights.
+    plant, design_plant : RoadPlant
+        The physical plant and the one designed on (:func:`weighted_plant`).
+    weighting : str
+        ``"plain"`` or ``"wk"``.
+    intensity : float
+        Road-velocity intensity ``q``.
+    """
+
+    gain: np.ndarray
+    riccati: np.ndarray
+    cost: float
+    weights: tuple[float, float, float]
+    plant: st.RoadPlant
+    design_plant: st.RoadPlant
+    weighting: str
+    intensity: float
+
+    def loop_matrices(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Closed loop of the physical plant under ``u = -F x`` (:func:`stochastic.closed_loop_matrices`).
+
+        With ``"wk"`` the filter states are controller states driven by the
+        plant state: ``Ak = Af - Bf D_ab F_f``, ``Bk = Bf (C_ab - D_ab F_x)``,
+        ``Ck = -F_f``, ``Dk = -F_x`` on the measurement ``y = x``.
+        """
+        n = self.plant.n_states
+        Fx, Ff = self.gain[:, :n], self.gain[:, n:]
+        nf = Ff.shape[1]
+        if nf == 0:
+            ak, bk, ck = np.zeros((0, 0)), np.zeros((0, n)), np.zeros((1, 0))
+        else:
+            Af, Bf, _, _ = (np.asarray(m) for m in iso2631.wk_state_space())
+            cab, dab = self.plant.Cz[:1], self.plant.Dzu[:1]
+            ak, bk, ck = Af - Bf @ dab @ Ff, Bf @ (cab - dab @ Fx), -Ff
+        return st.closed_loop_matrices(self.plant.full_state(), ak, bk, ck, -Fx)
+
+    def rms(self) -> dict[str, float]:
+        """Closed-loop RMS (:data:`stochastic.RMS_KEYS`) on the road of :attr:`intensity`."""
+        return {k: float(v) for k, v in st.closed_loop_rms(*self.loop_matrices(), self.intensity).items()}
+
+
+def _cost_matrices(design: st.RoadPlant, weights: tuple[float, float, float]
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    lam, mu, rho = weights
+    W = np.diag([1.0, mu, lam, 0.0, rho])  # rows of PERFORMANCE: ab, sd, tyre_load, force, command
+    return design.Cz.T @ W @ design.Cz, design.Cz.T @ W @ design.Dzu, design.Dzu.T @ W @ design.Dzu
+
+
+def lqr_design(
+    plant: st.RoadPlant,
+    intensity: float,
+    tyre_weight: float = 0.0,
+    travel_weight: float = 0.0,
+    command_weight: float = 0.0,
+    weighting: str = "plain",
+) -> LQRDesign:
+    """Full-state LQR minimising ``E[ab²] + λ E[F_t²] + μ E[sd²] + ρ E[(f u)²]`` (with cross terms).
+
+    Parameters
+    ----------
+    plant : RoadPlant
+        From :func:`stochastic.road_plant`.
+    intensity : float
+        Road-velocity intensity ``q`` (:func:`stochastic.road_intensity`).
+    tyre_weight, travel_weight, command_weight : float
+        ``λ`` ((m/s²)²/N²), ``μ`` ((m/s²)²/m²), ``ρ`` ((m/s²)²/N²), all ``≥ 0``.
+    weighting : {"plain", "wk"}
+        Acceleration unweighted or ISO 2631-1 Wk weighted (:func:`weighted_plant`).
+
+    Returns
+    -------
+    LQRDesign
+
+    Raises
+    ------
+    ValueError
+        If a weight is negative, ``R = Dzuᵀ W Dzu`` is not positive (a strictly
+        proper actuator needs ``ρ > 0``), or no stabilising Riccati solution exists.
+    """
+    weights = (float(tyre_weight), float(travel_weight), float(command_weight))
+    if min(weights) < 0:
+        raise ValueError(f"LQR weights must be non-negative, got {weights}")
+    design = weighted_plant(plant, weighting)
+    Q, N, R = _cost_matrices(design, weights)
+    if not R[0, 0] > 1e-14 * max(1.0, np.abs(Q).max()):
+        raise ValueError("the control does not enter the cost (R = 0): give command_weight > 0 "
+                         "or an actuator with feedthrough")
+    try:
+        P = scipy.linalg.solve_continuous_are(design.A, design.Bu, Q, R, s=N)
+    except (np.linalg.LinAlgError, ValueError) as err:
+        raise ValueError(f"no stabilising LQR solution for weights {weights}: {err}") from None
+    F = np.linalg.solve(R, design.Bu.T @ P + N.T)
+    if not np.linalg.eigvals(design.A - design.Bu @ F).real.max() < 0:
+        raise ValueError(f"the LQR solution for weights {weights} is not stabilising")
+    cost = float(intensity * (design.Bw.T @ P @ design.Bw)[0, 0])
+    return LQRDesign(F, P, cost, weights, plant, design, weighting, float(intensity))
+
+
+@dataclass(frozen=True)
+class LQGDesign:
+    """LQR gain plus Kalman filter on ``(sd, ab)``: the H2-optimal output-feedback controller.
+
+    Attributes
+    ----------
+    controller : control.StateSpace
+        Project convention: inputs ``(sd, ab)``, output ``u`` (kN), ``u = K y``.
+    lqr : LQRDesign
+        The state-feedback half.
+    kalman_gain : numpy.ndarray
+        ``L = Σ Cyᵀ V⁻¹``, ``(n, 2)``.
+    error_covariance : numpy.ndarray
+        ``Σ``, stationary covariance of the estimation error.
+    sensor_noise : numpy.ndarray
+        ``V``, intensities of the white noise on ``(sd, ab)``.
+    cost : float
+        Optimal cost with sensor noise, ``q Bwᵀ P Bw + trace(Σ Fᵀ R F)``.
+    """
+
+    controller: control.StateSpace
+    lqr: LQRDesign
+    kalman_gain: np.ndarray
+    error_covariance: np.ndarray
+    sensor_noise: np.ndarray
+    cost: float
+
+
+def lqg_design(
+    plant: st.RoadPlant,
+    intensity: float,
+    tyre_weight: float = 0.0,
+    travel_weight: float = 0.0,
+    command_weight: float = 1e-6,
+    weighting: str = "plain",
+    sensor_noise: tuple[float, float] = (SD_NOISE, AB_NOISE),
+) -> LQGDesign:
+    """LQG controller: :func:`lqr_design` on the Kalman estimate from ``y = (sd, ab) + v``.
+
+    Parameters
+    ----------
+    plant, intensity, tyre_weight, travel_weight, command_weight, weighting
+        As for :func:`lqr_design`; ``command_weight`` defaults to 1e-6 (m/s²)²/N²
+        (1 kN RMS costs as much as 1 m/s² RMS) because the nominal actuator
+        needs ``ρ > 0``.
+    sensor_noise : (float, float)
+        Noise gains on ``sd`` (m) and ``ab`` (m/s²) per unit-intensity white
+        noise, the 0.01 and 0.5 of the reference case
+        (``interconnect.SD_NOISE``, ``AB_NOISE``): ``V = diag(0.01², 0.5²)``.
+
+    Returns
+    -------
+    LQGDesign
+        ``x̂' = A x̂ + Bu u + L (y - Cy x̂ - Dyu u)``, ``u = -F x̂``, i.e.
+        ``Ak = A - Bu F - L (Cy - Dyu F)``, ``Bk = L``, ``Ck = -F``, ``Dk = 0``.
+    """
+    lqr = lqr_design(plant, intensity, tyre_weight, travel_weight, command_weight, weighting)
+    d = lqr.design_plant
+    V = np.diag(np.asarray(sensor_noise, dtype=float) ** 2)
+    if not np.all(np.diag(V) > 0):
+        raise ValueError(f"sensor noise gains must be positive, got {sensor_noise}")
+    W = intensity * d.Bw @ d.Bw.T
+    Sigma = scipy.linalg.solve_continuous_are(d.A.T, d.Cy.T, W, V)
+    L = Sigma @ d.Cy.T @ np.linalg.inv(V)
+    F = lqr.gain
+    ak = d.A - d.Bu @ F - L @ (d.Cy - d.Dyu @ F)
+    controller = control.ss(ak, L, -F, np.zeros((1, 2)), inputs=["sd", "ab"], outputs=["u"], name="lqg")
+    _, _, R = _cost_matrices(d, lqr.weights)
+    cost = lqr.cost + float(np.trace(Sigma @ F.T @ R @ F))
+    return LQGDesign(controller, lqr, L, Sigma, V, cost)
+
+
+# ------------------------------------------------------------------ the H2 bound
+@dataclass(frozen=True)
+class H2Bound:
+    """Smallest RMS body acceleration any causal controller can reach under RMS limits.
+
+    Attributes
+    ----------
+    bound : float
+        ``sqrt(J*(λ, μ, ρ) − λ T² − μ S² − ρ U²)`` (m/s²): no controller with
+        tyre-load RMS ``≤ T`` (and travel RMS ``≤ S``, command RMS ``≤ U`` where
+        given) has a lower (plain or Wk-weighted) RMS body acceleration.
+    tyre_weight, travel_weight, command_weight : float
+        The multipliers ``λ``, ``μ``, ``ρ`` at which the dual bound is largest
+        (0 for a limit not given or not active).
+    design : LQRDesign
+        The LQR controller at those multipliers; it attains :attr:`bound` when
+        its tyre-load (and command) RMS equals the limit (the constraint is active).
+    rms : dict
+        Its closed-loop RMS (:data:`stochastic.RMS_KEYS`).
+    weighting : str
+        ``"plain"`` or ``"wk"``: which acceleration the bound is on.
+    """
+
+    bound: float
+    tyre_weight: float
+    travel_weight: float
+    command_weight: float
+    design: LQRDesign
+    rms: dict[str, float]
+    weighting: str
+
+    def fraction(self, accel_rms: float) -> float:
+        """``bound / accel_rms``: how close a design's comfort is to the best achievable (1 = optimal)."""
+        return self.bound / accel_rms
+
+
+def _accel_key(weighting: str) -> str:
+    return "accel_rms" if weighting == "plain" else "accel_wk_rms"
+
+
+def _root_multiplier(rms_of: Any, limit: float, scale: float, guess: float = 0.0) -> tuple[float, float]:
+    """Multiplier ``m ≥ 0`` with ``rms_of(m) = limit`` (``rms_of`` decreasing), or 0 if inactive.
+
+    ``rms_of`` raises ValueError where no design exists: for a small multiplier
+    that is an unbounded response, for a large one an unreachable limit. The
+    root is bracketed from ``t = guess`` in ``t = log(m / scale)`` by steps of 2
+    (within ``_LOG_RANGE``) and refined by Brent's method. Returns ``(m, t)``.
+    """
+    def f(t: float) -> float:
+        try:
+            return float(np.log(rms_of(scale * np.exp(t)) / limit))
+        except ValueError:
+            return np.inf if t < guess else -np.inf
+
+    try:
+        if rms_of(0.0) <= limit:
+            return 0.0, guess
+    except ValueError:
+        pass
+    lo, step = guess, (2.0 if f(guess) > 0 else -2.0)  # f decreases with t
+    while (f(lo + step) > 0) == (step > 0):
+        lo += step
+        if not _LOG_RANGE[0] <= lo <= _LOG_RANGE[1]:
+            if step > 0:
+                raise ValueError(f"the RMS limit {limit:.6g} is below the smallest achievable value")
+            return 0.0, guess  # met down to the smallest multiplier searched: inactive
+    a, b = sorted((lo, lo + step))
+    t = scipy.optimize.brentq(f, a, b, xtol=1e-10, rtol=4 * np.finfo(float).eps, maxiter=200)
+    return float(scale * np.exp(t)), t
+
+
+def h2_bound(
+    tyre_load_rms: float,
+    force_rms: float | None = None,
+    travel_rms: float | None = None,
+    params: QuarterCarParams | None = None,
+    road_class: str = "C",
+    speed: float = 20.0,
+    weighting: str = "plain",
+    act: control.LTI | None = None,
+) -> H2Bound:
+    """The H2 bound: least RMS body acceleration of any causal controller with RMS limits.
+
+    Parameters
+    ----------
+    tyre_load_rms : float
+        Limit ``T`` on the RMS dynamic tyre load (N).
+    force_rms : float, optional
+        Limit ``U`` on the RMS *commanded* actuator force ``f u`` (N); the
+        delivered force of ``ActNom`` is no larger (``|ActNom(jω)| ≤ 1``).
+        ``None``: no effort limit. Without one the actuator's dynamics limit
+        nothing (an unbounded command makes ``fs`` follow any signal), so the
+        bound is computed for :data:`IDEAL_ACTUATOR` (``fs = u``): a valid bound
+        for the nominal actuator too, approached by ever higher gains.
+    travel_rms : float, optional
+        Limit ``S`` on the RMS suspension deflection (m). Needed when
+        ``force_rms`` is not given: with neither, the body may drift on a
+        free low-frequency mode at no cost, the LQ problem has no stabilising
+        solution and the infimum is not attained.
+    params : QuarterCarParams, optional
+        Reference set by default.
+    road_class, speed
+        ISO 8608 road class and speed (m/s).
+    weighting : {"plain", "wk"}
+        Bound on plain or ISO 2631-1 Wk-weighted RMS acceleration. ``"wk"``
+        needs ``force_rms`` (without an effort limit the Wk cost is singular).
+    act : control.LTI, optional
+        Actuator for the effort-limited case; ``ActNom`` by default.
+
+    Returns
+    -------
+    H2Bound
+
+    Raises
+    ------
+    ValueError
+        If a limit cannot be met by any controller (below the least achievable
+        RMS), or the limits given do not define a regular LQ problem.
+
+    Notes
+    -----
+    For any controller meeting the limits and any ``λ, μ, ρ ≥ 0``,
+    ``E[ab²] ≥ E[ab²] + λ (E[F_t²] − T²) + μ (E[sd²] − S²) + ρ (E[(fu)²] − U²)
+    ≥ J*(λ, μ, ρ) − λ T² − μ S² − ρ U²``. The dual function is concave and its
+    gradient is ``(E[F_t²] − T², E[sd²] − S², E[(fu)²] − U²)`` of the LQR
+    design at the multipliers (envelope theorem), so the maximum is where that
+    design meets the active limits: ``λ`` is the root of ``tyre RMS(λ) = T``
+    (in ``log λ``; ``λ = 0`` when already met), nested inside the root for the
+    next limit, and so on. The value returned is the dual value at the
+    multipliers found, a valid bound whatever the root accuracy.
+    """
+    if weighting not in _WEIGHTINGS:
+        raise ValueError(f"weighting must be one of {_WEIGHTINGS}, got {weighting!r}")
+    if force_rms is None and (weighting == "wk" or travel_rms is None):
+        raise ValueError("without force_rms the bound needs travel_rms and weighting='plain': otherwise "
+                         "its LQ problem has no stabilising solution")
+    plant = st.road_plant(params, IDEAL_ACTUATOR if force_rms is None else act)
+    q = st.road_intensity(road_class, speed)
+    passive = st.road_rms(None, params, road_class, speed)
+    per_tyre = (passive["accel_rms"] / passive["tyre_load_rms"]) ** 2
+    # (rms key, limit, index in the weights (λ, μ, ρ), multiplier scale); the first is innermost
+    limits = [("tyre_load_rms", tyre_load_rms, 0, per_tyre)]
+    if travel_rms is not None:
+        limits.append(("travel_rms", travel_rms, 1, (passive["accel_rms"] / passive["travel_rms"]) ** 2))
+    if force_rms is not None:
+        limits.append(("command_rms", force_rms, 2, per_tyre))
+
+    def solve(weights: tuple[float, float, float], free: int) -> tuple[tuple[float, float, float], LQRDesign]:
+        """Multipliers of the first ``free`` limits for the others fixed in ``weights``."""
+        if free == 0:
+            return weights, lqr_design(plant, q, *weights, weighting=weighting)
+        key, limit, index, scale = limits[free - 1]
+
+        def with_multiplier(m: float) -> tuple[float, float, float]:
+            return tuple(m if i == index else w for i, w in enumerate(weights))
+
+        def rms_of(m: float) -> float:
+            return solve(with_multiplier(m), free - 1)[1].rms()[key]
+
+        m, guesses[free - 1] = _root_multiplier(rms_of, limit, scale, guesses[free - 1])
+        return solve(with_multiplier(m), free - 1)
+
+    guesses = [0.0] * len(limits)  # last root of each level (log-scaled): the next bracket's start
+    (lam, mu, rho), design = solve((0.0, 0.0, 0.0), len(limits))
+    dual = (design.cost - lam * tyre_load_rms**2 - mu * (travel_rms or 0.0) ** 2
+            - rho * (force_rms or 0.0) ** 2)
+    return H2Bound(float(np.sqrt(max(dual, 0.0))), lam, mu, rho, design, design.rms(), weighting)
