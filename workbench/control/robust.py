@@ -501,17 +501,21 @@ def analyse_loop(
     destab = _block_delta(np.diag(q) / lo, structure, rs_peak.omega)
 
     # worst-case gain: explicit Δ (lower), skewed μ bisection (upper)
-    i, values, _ = _worst_delta(M, structure)
-    delta = _block_delta(values, structure, float(grid[i]))
-    closed = upper_lft(loop, delta, n)
-    if is_stable(closed):
-        wc = hinf_norm(closed)
-        wc_lower, extra = wc.norm, [wc.frequency] if np.isfinite(wc.frequency) and wc.frequency > 0 else []
+    if lo >= 1.0:  # the destabilising Δ is admissible (‖Δ‖∞ = 1/lo ≤ 1): a closed-loop pole at j ω_RS
+        worst = WorstCase(lower=float("inf"), upper=float("inf"), delta=destab, omega=rs_peak.omega)
     else:
-        wc_lower, extra = float("inf"), []
-    w_up = np.unique(np.concatenate([grid, extra, [rp_peak.omega]]))
-    wc_upper = _worst_case_upper(frequency_response(loop, w_up), structure, max(nominal.norm, 1e-6))
-    worst = WorstCase(lower=float(wc_lower), upper=float(wc_upper), delta=delta, omega=float(grid[i]))
+        i, values, _ = _worst_delta(M, structure)
+        delta = _block_delta(values, structure, float(grid[i]))
+        closed = upper_lft(loop, delta, n)
+        if is_stable(closed):
+            wc = hinf_norm(closed)
+            wc_lower = wc.norm
+            extra = [wc.frequency] if np.isfinite(wc.frequency) and wc.frequency > 0 else []
+        else:
+            wc_lower, extra = float("inf"), []
+        w_up = np.unique(np.concatenate([grid, extra, [rp_peak.omega]]))
+        wc_upper = _worst_case_upper(frequency_response(loop, w_up), structure, max(nominal.norm, 1e-6))
+        worst = WorstCase(lower=float(wc_lower), upper=float(wc_upper), delta=delta, omega=float(grid[i]))
     return RobustAnalysis(nominal=nominal, rs=rs, rp=rp, rs_peak=rs_peak, rp_peak=rp_peak, rp_scale=rp_scale,
                           destabilising=destab, worst_case=worst)
 
