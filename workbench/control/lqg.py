@@ -46,6 +46,7 @@ IDEAL_ACTUATOR = control.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0))
 BOUND_RTOL = 1e-12
 _WEIGHTINGS = ("plain", "wk")
 _LOG_RANGE = (-40.0, 40.0)  # search range of log(multiplier / scale)
+_OUT_OF_REACH = 1e3  # stand-in for log(rms / limit) where no design or no feasible inner design exists
 
 
 def weighted_plant(plant: st.RoadPlant, weighting: str = "plain") -> st.RoadPlant:
@@ -305,31 +306,46 @@ def _accel_key(weighting: str) -> str:
     return "accel_rms" if weighting == "plain" else "accel_wk_rms"
 
 
+class _Unreachable(ValueError):
+    """An RMS limit below what any multiplier reaches."""
+
+
 def _root_multiplier(rms_of: Any, limit: float, scale: float, guess: float = 0.0) -> tuple[float, float]:
     """Multiplier ``m ≥ 0`` with ``rms_of(m) = limit`` (``rms_of`` decreasing), or 0 if inactive.
 
-    ``rms_of`` raises ValueError where no design exists: for a small multiplier
-    that is an unbounded response, for a large one an unreachable limit. The
-    root is bracketed from ``t = guess`` in ``t = log(m / scale)`` by steps of 2
-    (within ``_LOG_RANGE``) and refined by Brent's method. Returns ``(m, t)``.
+    ``rms_of`` raises ValueError where no LQR design exists (a multiplier too
+    small: the response is unbounded) and :class:`_Unreachable` where an inner
+    limit cannot be met (a multiplier too large). The root is bracketed from
+    ``t = guess`` in ``t = log(m / scale)`` by steps of 2 (within
+    ``_LOG_RANGE``) and refined by Brent's method. Returns ``(m, t)``.
     """
     def f(t: float) -> float:
         try:
             return float(np.log(rms_of(scale * np.exp(t)) / limit))
+        except _Unreachable:
+            return -_OUT_OF_REACH
         except ValueError:
-            return np.inf if t < guess else -np.inf
+            return _OUT_OF_REACH
 
     try:
         if rms_of(0.0) <= limit:
             return 0.0, guess
+    except _Unreachable:
+        raise
     except ValueError:
         pass
-    lo, step = guess, (2.0 if f(guess) > 0 else -2.0)  # f decreases with t
-    while (f(lo + step) > 0) == (step > 0):
-        lo += step
+    lo, f_lo = guess, f(guess)
+    step = 2.0 if f_lo > 0 else -2.0  # f decreases with t
+    while True:
+        f_next = f(lo + step)
+        if (f_next > 0) != (step > 0):
+            break
+        lo, f_lo = lo + step, f_next
         if not _LOG_RANGE[0] <= lo <= _LOG_RANGE[1]:
-            if step > 0:
-                raise ValueError(f"the RMS limit {limit:.6g} is below the smallest achievable value")
+            if step > 0 and f_lo == _OUT_OF_REACH:
+                raise ValueError("no LQR design exists for any multiplier")
+            if step > 0 or f_lo == -_OUT_OF_REACH:
+                raise _Unreachable(f"the RMS limit {limit:.6g} is below the smallest achievable value")
             return 0.0, guess  # met down to the smallest multiplier searched: inactive
     a, b = sorted((lo, lo + step))
     t = scipy.optimize.brentq(f, a, b, xtol=1e-10, rtol=4 * np.finfo(float).eps, maxiter=200)
