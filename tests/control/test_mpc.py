@@ -106,8 +106,11 @@ def test_force_limit_holds_between_mpc_samples():
 def test_travel_limit_with_preview_holds_and_without_is_reported():
     limit = 0.03
     assert time_response(None, T).peaks()["sd_peak"] > 0.04
-    seen = simulate_mpc(MpcSettings(sd_max=limit, preview=True), bump, T)
+    stiff = dict(slack_weight=1e8, slack_linear=1e5)
+    seen = simulate_mpc(MpcSettings(sd_max=limit, preview=True, **stiff), bump, T)
     assert seen.response.peaks()["sd_peak"] <= limit + 1e-4
+    soft = simulate_mpc(MpcSettings(sd_max=limit, preview=True), bump, T)  # default penalty: slack used
+    assert 1e-5 < soft.travel_violation <= soft.slack.max() + 1e-5
     blind = simulate_mpc(MpcSettings(sd_max=limit), bump, T)
     assert blind.travel_violation > 1e-3
     assert blind.travel_violation == pytest.approx(blind.response.peaks()["sd_peak"] - limit, rel=1e-12)

@@ -104,8 +104,8 @@ class MpcSettings:
     weight_du: float = 0.0
     f_max: float = np.inf
     sd_max: float = np.inf
-    slack_weight: float = 1e8
-    slack_linear: float = 1e5
+    slack_weight: float = 1e6
+    slack_linear: float = 1e4
     preview: bool = False
     terminal: str = "lqr"
     eps_abs: float = 1e-6

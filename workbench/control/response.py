@@ -14,11 +14,12 @@ with the nominal actuator, ``u = K (sd, ab)``).
 Time responses are computed by exact first-order-hold (triangle-hold)
 discretisation: the road is taken as linear between samples and the state is
 propagated exactly over each interval with one matrix exponential, so the
-response to a piecewise-linear road is exact at the samples, and for the smooth
-bump the only error is that of linear interpolation of the road,
-``h² |r''| / 8 ≤ 2.5e-7 m`` at ``h = 1 ms`` (``docs/mpc.md`` quotes the
-measured effect: a relative error of about 1e-7 on the peaks, where a
-zero-order hold of the same road is off by about 1e-2).
+response to a piecewise-linear road is exact at the samples. For the smooth
+bump the only error is that of the linear interpolation of the road (at most
+``h² max|r''| / 8 = 2.0e-6 m`` at ``h = 1 ms``), second order in ``h``: on the
+default 1 kHz record the peaks are within 2.3e-4 (relative) of the exact ones,
+at 20 kHz within 1e-6. A zero-order hold of the same samples is first order and
+its tyre-load peak is off by 3.3e-2 (the held road lags by half a sample).
 """
 
 from __future__ import annotations
