@@ -80,6 +80,7 @@ def test_quick_dk_records_and_certifies(quick: dk.MusynResult) -> None:
     assert all(b.best_mu >= a.best_mu for a, b in zip(h[1:], h[:-1]))  # best-so-far never rises
     assert h[-1].best_mu == min(s.mu_upper for s in h)
     assert h[1].mu_upper < h[0].mu_upper  # one D step already helps on the reference case
+    assert h[0].mu_upper > 1 > quick.mu_peak  # ... and already gives robust performance (coarse grid)
     # the first K step is plain H∞ on the uncertain plant (D = I): its γ is its achieved norm
     assert h[0].gamma == pytest.approx(quick.nominal_hinf.achieved)
     # re-evaluate the returned controller independently: its own closed loop, LMI at the recorded peak
@@ -126,6 +127,7 @@ def test_first_step_failure_raises(monkeypatch: pytest.MonkeyPatch) -> None:
         musyn(0.5, omega=COARSE)
 
 
+@pytest.mark.slow  # ~10 s
 def test_reference_case_meets_robust_performance() -> None:
     """β = 0.5, actuator uncertainty: peak μ_RP < 1, below all three nominal H∞ designs."""
     res = musyn(0.5)

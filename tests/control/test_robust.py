@@ -141,6 +141,7 @@ def test_worst_case_with_real_block(k_balanced) -> None:
     wc = res.worst_case
     delta = float(np.real(np.asarray(wc.delta.D)[0, 0]))
     assert wc.delta.nstates == 0 and -1 <= delta <= 1
+    assert res.destabilising is None  # a complex lower-bound certificate proves nothing for real δ
     assert wc.lower <= wc.upper * (1 + 1e-9)
     direct = upper_lft(unc.plant, delta, 1)
     closed = lower_lft(direct, control.ss(k_balanced), 2, 1)

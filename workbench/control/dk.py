@@ -34,7 +34,7 @@ from workbench.control.plant import QuarterCarParams
 from workbench.control.robust import RobustAnalysis, analyse_loop, frequency_response, mu_bounds
 from workbench.control.uncertainty import UncertainPlant, uncertain_suspension_plant
 
-__all__ = ["DKStep", "MagnitudeFit", "MusynResult", "fit_magnitude", "musyn", "scaled_plant"]
+__all__ = ["DK_OMEGA", "DKStep", "MagnitudeFit", "MusynResult", "fit_magnitude", "musyn", "scaled_plant"]
 
 #: Default D–K frequency grid (rad/s): 80 points, log-spaced over 0.1 … 1000 rad/s.
 DK_OMEGA = np.logspace(-1, 3, 80)
@@ -274,8 +274,7 @@ def _evaluate(k: control.StateSpace, uncertain: UncertainPlant, omega: np.ndarra
     plant, structure = uncertain
     loop = lower_lft(plant, k, 2, 1)
     if not is_stable(loop):
-        nan = np.full(omega.size, np.inf)
-        return float("inf"), 0.0, nan, np.ones((omega.size, structure.n_unc + 1))
+        return float("inf"), 0.0, np.full(omega.size, np.inf), np.ones((omega.size, structure.n_unc + 1))
     upper, lower, d, _ = mu_bounds(frequency_response(loop, omega), structure.rp_blocks(), "auto")
     return float(np.max(upper)), float(np.max(lower)), upper, d
 

@@ -316,13 +316,16 @@ class RobustAnalysis:
     rs, rp : MuSweep
         μ bounds for robust stability (``M11``, Δ blocks) and robust performance
         (``M``, Δ blocks plus the full performance block) on the evaluated grid.
+        Real blocks are covered by complex ones: the upper bounds hold for real δ,
+        the (complex) lower bounds then do not.
     rs_peak, rp_peak : Peak
         Their refined peaks.
     rp_scale : ndarray, shape (n_freq, n_blocks + 1)
         D-scales of the RP upper bound (the last, performance, block normalised to 1).
-    destabilising : control.StateSpace
-        Δ of size ``‖Δ‖∞ = 1/rs_peak.lower`` that puts a closed-loop pole at
-        ``j rs_peak.omega`` (from the RS lower-bound certificate).
+    destabilising : control.StateSpace or None
+        Δ that puts a closed-loop pole at ``j rs_peak.omega``, of size ``‖Δ‖∞ =
+        1/μ_lower`` there (from the RS lower-bound certificate); ``None`` when the
+        structure has real blocks.
     worst_case : WorstCase
     """
 
@@ -332,7 +335,7 @@ class RobustAnalysis:
     rs_peak: Peak
     rp_peak: Peak
     rp_scale: np.ndarray
-    destabilising: control.StateSpace
+    destabilising: control.StateSpace | None
     worst_case: WorstCase
 
     @property
@@ -489,19 +492,21 @@ def analyse_loop(
     def resp(w: float) -> np.ndarray:
         return frequency_response(loop, np.array([w]))
 
-    rs, rs_peak, _, q_rs = _sweep(M[:, :n, :n], structure.rs_blocks(), grid, upper,
-                                  lambda w: resp(w)[:, :n, :n])
+    rs, rs_peak, _, _ = _sweep(M[:, :n, :n], structure.rs_blocks(), grid, upper,
+                                lambda w: resp(w)[:, :n, :n])
     rp, rp_peak, rp_scale, _ = _sweep(M, structure.rp_blocks(), grid, upper, resp)
 
-    # destabilising Δ from the RS lower-bound certificate at the RS peak
-    m11 = resp(rs_peak.omega)[0, :n, :n]
-    lo, q = mu_lower_power(m11, structure.rs_blocks())
-    if lo <= 0:
-        lo, q = float(np.max(rs.lower)), q_rs[int(np.argmax(rs.lower))]
-    destab = _block_delta(np.diag(q) / lo, structure, rs_peak.omega)
+    # destabilising Δ from the RS lower-bound certificate at the RS peak (complex blocks only: a complex
+    # certificate is no certificate for real δ)
+    destab, lo = None, 0.0
+    if not structure.has_real:
+        lo, q = mu_lower_power(resp(rs_peak.omega)[0, :n, :n], structure.rs_blocks())
+        if lo > 0:
+            destab = _block_delta(np.diag(q) / lo, structure, rs_peak.omega)
 
     # worst-case gain: explicit Δ (lower), skewed μ bisection (upper)
-    if lo >= 1.0:  # the destabilising Δ is admissible (‖Δ‖∞ = 1/lo ≤ 1): a closed-loop pole at j ω_RS
+    if destab is not None and lo >= 1.0:
+        # the destabilising Δ is admissible (‖Δ‖∞ = 1/lo ≤ 1) and puts a closed-loop pole at j ω_RS
         worst = WorstCase(lower=float("inf"), upper=float("inf"), delta=destab, omega=rs_peak.omega)
     else:
         i, values, _ = _worst_delta(M, structure)
