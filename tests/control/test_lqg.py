@@ -136,8 +136,13 @@ def test_wk_bound_is_attained_and_below_admissible():
     assert min(r["accel_wk_rms"] for r in admissible) >= b.bound
 
 
-def test_bound_rejects_unreachable_and_singular():
+def test_bound_rejects_singular_problem():
     with pytest.raises(ValueError, match="travel_rms"):
         lqg.h2_bound(1000.0)
+
+
+@pytest.mark.slow
+def test_bound_rejects_unreachable_limit():
+    """A 1 N tyre-load limit: the multiplier searches run to the end of their range (~400 designs)."""
     with pytest.raises(ValueError, match="below the smallest"):
         lqg.h2_bound(1.0, force_rms=150.0)
