@@ -9,6 +9,7 @@ import pytest
 
 from workbench.result import Result
 from workbench.solvers import ALGORITHMS, SolverPreset, solve
+from workbench.solvers.base import DESIGNS
 
 SMALL = {"pymoo.ga": {"pop_size": 20}, "pymoo.de": {"pop_size": 20}, "pymoo.pso": {"pop_size": 20},
          "pymoo.nsga2": {"pop_size": 20}, "casadi.ipopt": {"starts": 3},
@@ -21,7 +22,7 @@ def small(algorithm: str, budget: int = 400) -> SolverPreset:
 
 
 def test_every_registered_algorithm_is_covered_here():
-    assert set(ALGORITHMS) == set(SMALL)
+    assert set(ALGORITHMS) - DESIGNS == set(SMALL)  # designs are tested in tests/problems
     assert {name for name, (_, _, multi) in ALGORITHMS.items() if multi} == {
         "pymoo.nsga2", "casadi.ipopt"}
 

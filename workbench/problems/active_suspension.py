@@ -25,7 +25,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import control
 import numpy as np
@@ -34,7 +34,11 @@ from workbench.control import loop
 from workbench.control.interconnect import ROAD_WEIGHT, suspension_plant
 from workbench.control.plant import QuarterCarParams
 from workbench.control.weights import parse_transfer_function, parse_weight
+from workbench.models import backend as bk
 from workbench.problems.base import DomainCheck, Family, Output, Parameter, Problem
+
+if TYPE_CHECKING:
+    from workbench.control.fixed_structure import FixedStructure, SpectralAbscissa
 
 GRAVITY = 9.80665
 CARS = {"reference": QuarterCarParams.reference, "book": QuarterCarParams.book}
@@ -69,6 +73,22 @@ def _uncertainty(text: Any) -> str:
     if not blocks:
         raise ValueError(f"needs at least one uncertainty block; allowed: {', '.join(UNCERTAINTY_BLOCKS)}")
     return ", ".join(blocks)
+
+
+def _present(value: Any) -> bool:
+    """A gain is part of the structure when it is a decision variable (array, symbol) or non-zero."""
+    return bk.is_symbolic(value) or isinstance(value, np.ndarray) or float(value) != 0.0
+
+
+_ABSCISSA: dict[int, SpectralAbscissa] = {}  # CasADi callbacks must outlive the graphs that call them
+
+
+def _abscissa_function(k: int) -> SpectralAbscissa:
+    from workbench.control.fixed_structure import SpectralAbscissa
+
+    if k not in _ABSCISSA:
+        _ABSCISSA[k] = SpectralAbscissa(k)
+    return _ABSCISSA[k]
 
 
 def _weight(name: str):
@@ -158,7 +178,7 @@ class ActiveSuspension(Family):
         Output("bump_force_peak", "N", "peak actuator force on the reference bump", per_design=True),
         Output("bump_tyre_load_peak", "N", "peak dynamic tyre load on the reference bump", per_design=True),
         Output("h2_bound_accel_rms", "m/s^2", "smallest RMS body acceleration any controller reaches "
-               "at this design's RMS tyre load (full-state H2 bound)", per_design=True),
+               "at this design's RMS tyre load and travel (full-state H2 bound)", per_design=True),
         Output("comfort_to_bound", "", "H2 bound / this design's RMS body acceleration (1 = optimal)",
                per_design=True),
     )
@@ -172,6 +192,67 @@ class ActiveSuspension(Family):
                             handling_target=str(v["handling_target"]),
                             comfort_target=str(v["comfort_target"]),
                             uncertainty_weight=str(v["uncertainty_weight"]))
+
+    # ----------------------------------------------------- per candidate
+    @staticmethod
+    def structure(values: Mapping[str, Any]) -> FixedStructure:
+        """PID terms present on each channel: gains that are variables or non-zero (none: passive)."""
+        from workbench.control.fixed_structure import PID, FixedStructure
+
+        def terms(channel: str) -> str:
+            return "".join(t for t in "pid" if _present(values[f"k{t}_{channel}"]))
+
+        tau = float(values["derivative_filter"])
+        sd, ab = terms("sd"), terms("ab")
+        if not (sd or ab):
+            sd = "p"  # kp = 0: the passive suspension
+        return FixedStructure(sd=PID(sd, tau) if sd else None, ab=PID(ab, tau) if ab else None)
+
+    @staticmethod
+    def _gains(values: Mapping[str, Any], structure: FixedStructure) -> Any:
+        """The gain vector in the controller's units (kN per measurement unit), NumPy ``(n, g)`` or CasADi."""
+        import casadi as ca
+
+        force_unit = CARS[str(values["car"])]().force_unit
+        cols = [values["k" + name.split(".")[1][1] + "_" + name.split(".")[0]] for name in structure.names]
+        if any(bk.is_symbolic(c) for c in cols):
+            return ca.vertcat(*cols) / force_unit
+        return np.column_stack(np.broadcast_arrays(*[np.atleast_1d(np.asarray(c, float)) for c in cols])) \
+            / force_unit
+
+    def model(self, values: Mapping[str, Any]) -> dict[str, Any]:
+        from workbench.control import stochastic
+
+        car = CARS[str(values["car"])]()
+        structure = self.structure(values)
+        gains = self._gains(values, structure)
+        plant = stochastic.road_plant(car)
+        intensity = stochastic.road_intensity(str(values["road_class"]), values["speed"])
+        rms = structure.loop_rms(gains, plant, intensity)
+        if bk.is_symbolic(gains):
+            a_cl = structure.loop_matrices(gains, plant)[0]
+            abscissa = _abscissa_function(a_cl.shape[0])(a_cl)
+        else:
+            abscissa = structure.spectral_abscissa(gains, plant)
+        static = (car.mb + car.mw) * GRAVITY
+        return {**{k: rms[k] for k in ("accel_rms", "accel_wk_rms", "travel_rms", "tyre_load_rms",
+                                       "force_rms")},
+                "travel_3sigma": 3.0 * rms["travel_rms"], "tyre_load_ratio": rms["tyre_load_rms"] / static,
+                "spectral_abscissa": abscissa}
+
+    def domain(self, values: Mapping[str, Any], n: int,
+               outputs: Mapping[str, np.ndarray]) -> tuple[np.ndarray, list[str | None]]:
+        check = DomainCheck(values, n)
+        abscissa = np.asarray(outputs["spectral_abscissa"], dtype=float)
+        check.require(abscissa < 0, np.maximum(abscissa, 0) + 1.0,
+                      lambda i: f"closed loop unstable (pole with real part {abscissa[i]:.4g} 1/s)")
+        return check.result()
+
+    def controller(self, problem: Problem, x: Mapping[str, float]) -> control.StateSpace:
+        """The fixed-structure controller at the decision variables ``x``."""
+        values = {**problem.parameters, **{k: np.array([v]) for k, v in x.items()}}
+        structure = self.structure(values)
+        return structure.controller(self._gains(values, structure)[0])
 
     # ------------------------------------------------------- per design
     def finish(self, problem: Problem, result: Any) -> Any:
@@ -188,8 +269,9 @@ class ActiveSuspension(Family):
         if not result.controller:
             return result  # a design that is not LTI (MPC) measured itself
         k = loop.controller_from_record(result.controller)
-        metrics = design_metrics(self.setup(problem), k)
+        metrics, drawn = design_metrics(self.setup(problem), k)
         result.outputs = {**metrics, **result.outputs} if result.x else metrics
+        result.certificate = {**result.certificate, **drawn}
         if not result.x:
             judge_design(problem, result)
         return result
@@ -250,13 +332,14 @@ DESIGN_COLUMNS = (
     ("bump_travel_peak", "bump sd peak", "m"), ("bump_accel_peak", "bump ab peak", "m/s^2"),
     ("bump_force_peak", "bump force peak", "N"),
 )
-DESIGN_INTRO = ("The best run of each solver, measured on one loop (reference quarter car, nominal actuator). "
-                "H∞ at own β: the norm the design achieves on its own weights (verified independently of the "
-                "synthesis); at spec β: on the spec's weights (β = {beta:g}). μ: peak upper bounds with the "
-                "actuator uncertainty (robust stability, robust performance; < 1 holds for the whole set). "
-                "RMS on an ISO 8608 class {road} road at {speed:g} m/s. H2 bound: the smallest RMS body "
-                "acceleration any controller reaches at the design's RMS tyre load; bound / RMS ab = 1 is "
-                "optimal comfort at that road holding. Bump peaks: the reference bump.")
+DESIGN_INTRO = ("The best run of each solver, measured on one loop (reference quarter car, nominal "
+                "actuator). H∞ at own β: the norm the design achieves on its own weights (verified "
+                "independently of the synthesis); at spec β: on the spec's weights (β = {beta:g}). μ: peak "
+                "upper bounds with the actuator uncertainty (robust stability, robust performance; < 1 "
+                "holds for the whole set). RMS on an ISO 8608 class {road} road at {speed:g} m/s. H2 bound: "
+                "the smallest RMS body acceleration any controller reaches with the design's RMS tyre load "
+                "and suspension travel; bound / RMS ab = 1 is optimal comfort at that road holding and "
+                "rattle space. Bump peaks: the reference bump.")
 
 
 def _best_per_solver(problem: Problem, results: Any) -> dict[str, Any]:
@@ -285,40 +368,53 @@ def judge_design(problem: Problem, result: Any) -> None:
     result.objectives = {o.name: float(out[o.name]) for o in problem.objectives}
     result.constraints = problem.constraint_report(out)
     ineq, eq = problem.constraint_rows()
-    violated = [c.name for c, _, lim, s in ineq if s * (out[c.name] - lim) / problem._scale(lim) > FEASIBILITY_TOL]
-    violated += [c.name for c, _, lim, _ in eq if abs(out[c.name] - lim) / problem._scale(lim) > FEASIBILITY_TOL]
+    scale = problem._scale
+    violated = [c.name for c, _, lim, s in ineq if s * (out[c.name] - lim) / scale(lim) > FEASIBILITY_TOL]
+    violated += [c.name for c, _, lim, _ in eq if abs(out[c.name] - lim) / scale(lim) > FEASIBILITY_TOL]
     if violated:
         result.status = "infeasible"
         result.message = "violates " + ", ".join(violated)
 
 
-def design_metrics(setup: ControlSetup, controller: control.LTI) -> dict[str, float]:
-    """Every output of :class:`ActiveSuspension` for one controller (NaN where a loop is unstable)."""
+def design_metrics(setup: ControlSetup, controller: control.LTI) -> tuple[dict[str, float], dict[str, Any]]:
+    """Every output of :class:`ActiveSuspension` for one controller (NaN where the loop is unstable).
+
+    Returns the outputs and what the report draws from them: the robust-performance
+    μ upper bound over frequency (``{"mu": {"omega", "rp_upper", "rs_upper"}}``).
+    """
     from workbench.control import lqg, response, robust, stochastic
     from workbench.control.hinf import lower_lft
     from workbench.control.norms import hinf_norm
+    from workbench.control.uncertainty import uncertain_suspension_plant
 
     cl = loop.closed_loop(controller, setup.car)
     abscissa = float(np.max(np.linalg.eigvals(np.asarray(cl.A, dtype=float)).real))
     out = {o.name: float("nan") for o in ActiveSuspension.outputs}
     out["spectral_abscissa"] = abscissa
     if abscissa >= 0:
-        return out
+        return out, {}
     rms = stochastic.road_rms(controller, setup.car, setup.road_class, setup.speed)
     out.update({k: float(rms[k]) for k in ("accel_rms", "accel_wk_rms", "travel_rms", "tyre_load_rms",
                                             "force_rms")})
     out["travel_3sigma"] = 3.0 * out["travel_rms"]
     out["tyre_load_ratio"] = out["tyre_load_rms"] / setup.static_wheel_load
-    weighted = lower_lft(setup.plant(), control.ss(controller), len(loop.MEASUREMENTS), 1)
-    out["hinf_norm"] = hinf_norm(weighted).norm
-    ra = robust.robust_analysis(controller, setup.beta, params=setup.car)
-    out["mu_rs_peak"], out["mu_rp_peak"] = ra.rs_peak, ra.rp_peak
-    out["worst_case_gain"] = ra.worst_case_lower
+    k = control.ss(controller)
+    out["hinf_norm"] = hinf_norm(lower_lft(setup.plant(), k, len(loop.MEASUREMENTS), 1)).norm
+    uncertain = uncertain_suspension_plant(
+        setup.beta, setup.car, w_unc=parse_transfer_function(setup.uncertainty_weight),
+        w_act=parse_transfer_function(setup.actuator_weight),
+        target_sd=parse_transfer_function(setup.handling_target),
+        target_ab=parse_transfer_function(setup.comfort_target))
+    ra = robust.analyse_loop(k, uncertain)
+    out["mu_rs_peak"], out["mu_rp_peak"] = ra.rs_peak.upper, ra.rp_peak.upper
+    out["worst_case_gain"] = ra.worst_case.lower
     peaks = response.time_response(controller, params=setup.car).peaks()
     out.update(bump_travel_peak=peaks["sd_peak"], bump_accel_peak=peaks["ab_peak"],
                bump_force_peak=peaks["fs_peak"], bump_tyre_load_peak=peaks["tyre_load_peak"])
-    bound = lqg.h2_bound(out["tyre_load_rms"], params=setup.car, road_class=setup.road_class,
-                         speed=setup.speed)
-    out["h2_bound_accel_rms"] = bound.accel_rms
-    out["comfort_to_bound"] = bound.accel_rms / out["accel_rms"]
-    return out
+    bound = lqg.h2_bound(out["tyre_load_rms"], travel_rms=out["travel_rms"], params=setup.car,
+                         road_class=setup.road_class, speed=setup.speed)
+    out["h2_bound_accel_rms"] = bound.bound
+    out["comfort_to_bound"] = bound.fraction(out["accel_rms"])
+    curve = {"omega": ra.rp.omega.tolist(), "rp_upper": ra.rp.upper.tolist(),
+             "rs_upper": ra.rs.upper.tolist()}
+    return out, {"mu": curve}

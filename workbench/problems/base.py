@@ -373,9 +373,11 @@ class Problem:
     def active(self, x: Mapping[str, float], rtol: float = 1e-3) -> dict[str, dict[str, Any]]:
         """Each constraint's value at ``x``, its limit and whether it is active."""
         ev = self.evaluate_point(x)
-        return self.constraint_report({k: float(v[0]) for k, v in ev.outputs.items()}, rtol)
+        outputs = {k: float(v[0]) for k, v in ev.outputs.items()}
+        return self.constraint_report(outputs, rtol)
 
-    def constraint_report(self, outputs: Mapping[str, float], rtol: float = 1e-3) -> dict[str, dict[str, Any]]:
+    def constraint_report(self, outputs: Mapping[str, float],
+                          rtol: float = 1e-3) -> dict[str, dict[str, Any]]:
         """Each constraint's value among ``outputs``, its limits and whether it is active."""
         report = {}
         for c in self.constraints:

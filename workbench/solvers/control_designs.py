@@ -90,3 +90,143 @@ def run_hinf(problem: Problem, preset: SolverPreset, seed: int) -> Result:
             "controller_order": int(res.controller.nstates)}
     return design_result(problem, preset, seed, res.controller, n_evaluations=1,
                          history=[[1, res.achieved]], certificate=cert)
+
+
+# ------------------------------------------------------------------ μ (D–K)
+MUSYN_OPTIONS = {
+    "beta": Option(0.5, "blend of the performance weights the robust performance is measured on",
+                   minimum=0.0, maximum=1.0),
+    "iterations": Option(8, "maximum D–K iterations after the first K step", minimum=1, maximum=50),
+    "order": Option(4, "order of the fitted rational D-scales", minimum=0, maximum=12),
+    "tol": Option(1e-3, "stop when an iteration lowers the best peak μ by less than this (relative)",
+                  minimum=0.0, maximum=0.5),
+}
+
+
+def check_musyn(problem: Problem, options: dict[str, Any]) -> None:
+    """D–K runs on the reference weights and actuator uncertainty: refuse a spec that changes them."""
+    setup = _setup(problem, "musyn")
+    defaults = {p.name: p.default for p in problem.family.parameters}
+    changed = [n for n in ("actuator_weight", "handling_target", "comfort_target", "uncertainty_weight")
+               if problem.parameters[n] != defaults[n]]
+    if changed or setup.car != setup.car.reference():
+        raise ValueError("musyn designs for the reference car, weights and actuator uncertainty only; "
+                         f"this spec changes {', '.join(changed) or 'car'}")
+
+
+@register("musyn", "μ-synthesis by D–K iteration: rational D-scales, verified H∞ K steps, peak μ_RP per "
+          "iteration as the history", options=MUSYN_OPTIONS, design=True, precheck=check_musyn)
+def run_musyn(problem: Problem, preset: SolverPreset, seed: int) -> Result:
+    from workbench.control.dk import musyn
+
+    options = resolve_options(preset)
+    check_musyn(problem, options)
+    res = musyn(options["beta"], iterations=options["iterations"], order=options["order"],
+                tol=options["tol"])
+    history = [[step.iteration, step.best_mu] for step in res.history]
+    cert = {"design": "musyn", "beta": options["beta"], "mu_rp_upper": res.mu_peak,
+            "mu_rp_lower": res.mu_lower,
+            "iterations": [{"iteration": s.iteration, "d_order": s.order, "fit_error": s.fit_error,
+                            "gamma": s.gamma, "mu_upper": s.mu_upper, "mu_lower": s.mu_lower,
+                            "controller_order": s.controller_order} for s in res.history],
+            "achieved_hinf": res.analysis.nominal.norm, "controller_order": int(res.controller.nstates),
+            "verified_by": "μ bounds of the unscaled uncertain loop (D-scaling upper, power-iteration lower)"}
+    return design_result(problem, preset, seed, res.controller, n_evaluations=len(res.history),
+                         history=history, certificate=cert, message=res.message)
+
+
+# --------------------------------------------------------------------- LQG
+LQG_OPTIONS = {
+    "tyre_weight": Option(1e-6, "λ: weight of the dynamic tyre load² (1/kg², against body acceleration²)",
+                          minimum=0.0),
+    "travel_weight": Option(100.0, "weight of the suspension deflection² (1/s⁴)", minimum=0.0),
+    "command_weight": Option(1e-7, "ρ: weight of the commanded actuator force² (1/kg²)", minimum=1e-14),
+}
+
+
+@register("lqg", "LQG (H2 output feedback): LQR on the ISO 8608 road-driven loop plus a Kalman filter on "
+          "(sd, ab) with the reference sensor noise", options=LQG_OPTIONS, design=True)
+def run_lqg(problem: Problem, preset: SolverPreset, seed: int) -> Result:
+    from workbench.control import stochastic
+    from workbench.control.lqg import lqg_design
+
+    options = resolve_options(preset)
+    setup = _setup(problem, "lqg")
+    intensity = stochastic.road_intensity(setup.road_class, setup.speed)
+    design = lqg_design(stochastic.road_plant(setup.car), intensity, tyre_weight=options["tyre_weight"],
+                        travel_weight=options["travel_weight"], command_weight=options["command_weight"])
+    cert = {"design": "lqg", "cost": design.cost, "controller_order": int(design.controller.nstates)}
+    return design_result(problem, preset, seed, design.controller, n_evaluations=1, history=[],
+                         certificate=cert)
+
+
+# --------------------------------------------------------------------- MPC
+MPC_OPTIONS = {
+    "horizon": Option(20, "prediction horizon N (steps of dt)", minimum=1, maximum=500),
+    "dt": Option(0.005, "MPC interval, s", minimum=1e-4, maximum=0.1),
+    "preview": Option(False, "use the known road ahead over the horizon (otherwise predicted as zero)"),
+    "f_max": Option(1500.0, "hard limit on the actuator force |fs|, N", minimum=1e-6),
+    "sd_max": Option(0.04, "soft limit on the suspension travel |sd|, m (slack with a large penalty)",
+                     minimum=1e-6),
+    "weight_sd": Option(1e4, "weight of suspension deflection² (per m², against body acceleration²)",
+                        minimum=0.0),
+    "weight_tyre": Option(1e4, "weight of tyre deflection² (per m²)", minimum=0.0),
+    "weight_u": Option(0.1, "weight of the command² (per kN²)", minimum=0.0),
+    "road_seconds": Option(20.0, "length of the synthesised ISO 8608 record for the RMS estimates, s",
+                           minimum=1.0, maximum=600.0),
+}
+RECORD_DT = 0.001  # s: the grid the plant is propagated on (the MPC acts every dt)
+
+
+@register("mpc", "Constrained linear MPC (OSQP, set up once, warm-started): hard force limit, soft "
+          "travel limit, optional road preview; measured by simulation", options=MPC_OPTIONS, design=True)
+def run_mpc(problem: Problem, preset: SolverPreset, seed: int) -> Result:
+    from workbench.control import response
+    from workbench.control.mpc import MpcSettings, simulate_mpc
+    from workbench.models import road
+    from workbench.models.iso2631 import wk_state_space
+    from workbench.models.ride import lsim
+    from workbench.problems.active_suspension import ActiveSuspension, judge_design
+
+    options = resolve_options(preset)
+    setup = _setup(problem, "mpc")
+    settings = MpcSettings(**{k: options[k] for k in ("horizon", "dt", "preview", "f_max", "sd_max",
+                                                      "weight_sd", "weight_tyre", "weight_u")})
+    t_bump = np.arange(0.0, 1.5 + RECORD_DT / 2, RECORD_DT)
+    bump = simulate_mpc(settings, response.bump, t_bump, setup.car)
+    rng = np.random.default_rng(seed)
+    n = int(round(options["road_seconds"] / RECORD_DT))
+    dx = setup.speed * RECORD_DT
+    _, heights = road.iso8608_profile(setup.road_class, n * dx, dx, rng)
+    t_road = np.arange(heights.size) * RECORD_DT
+    iso = simulate_mpc(settings, heights, t_road, setup.car)
+    skip = t_road >= 2.0  # leave out the start from rest
+    tr = iso.response
+
+    def rms(x: np.ndarray) -> float:
+        return float(np.sqrt(np.mean(np.asarray(x)[skip] ** 2)))
+
+    ab_wk = lsim(*wk_state_space(), tr.ab[:, None], RECORD_DT)[:, 0]
+    outputs = {"accel_rms": rms(tr.ab), "accel_wk_rms": rms(ab_wk), "travel_rms": rms(tr.sd),
+               "tyre_load_rms": rms(tr.tyre_load), "force_rms": rms(tr.fs)}
+    outputs |= {"travel_3sigma": 3.0 * outputs["travel_rms"],
+                "tyre_load_ratio": outputs["tyre_load_rms"] / setup.static_wheel_load,
+                "spectral_abscissa": float("nan")}
+    peaks = bump.response.peaks()
+    outputs |= {"bump_travel_peak": peaks["sd_peak"], "bump_accel_peak": peaks["ab_peak"],
+                "bump_force_peak": peaks["fs_peak"], "bump_tyre_load_peak": peaks["tyre_load_peak"]}
+    outputs = {o.name: outputs.get(o.name, float("nan")) for o in ActiveSuspension.outputs}
+    keep = slice(None, None, 4)
+    cert = {"design": "mpc", "bump": {k: getattr(bump.response, k)[keep].tolist()
+                                      for k in ("t", "r", "xb", "sd", "ab", "tyre_load", "fs")},
+            "median_step_ms": 1e3 * float(np.median(np.concatenate([bump.step_time, iso.step_time]))),
+            "osqp_failures": int(bump.failures + iso.failures),
+            "force_violation": max(bump.force_violation, iso.force_violation),
+            "travel_violation": max(bump.travel_violation, iso.travel_violation),
+            "rms_by": f"simulation of {options['road_seconds']:g} s of a synthesised class "
+                      f"{setup.road_class} road (seed {seed}), first 2 s left out"}
+    result = design_result(problem, preset, seed, None, n_evaluations=int(bump.iterations.size
+                                                                          + iso.iterations.size),
+                           history=[], certificate=cert, outputs=outputs)
+    judge_design(problem, result)
+    return result

@@ -173,6 +173,10 @@ class IterationLimit(ca.Callback):
 def ipopt_local(problem: Problem, tol: float, max_iter: int) -> LocalSolver:
     """An IPOPT local solver for the single-objective ``problem`` (exact derivatives).
 
+    Exact first and second derivatives; where the model provides first
+    derivatives only (the closed-loop spectral abscissa of a control problem),
+    IPOPT approximates the Hessian by limited-memory BFGS from the exact gradients.
+
     The budget is kept exactly: a start whose solve would use more objective
     calls than remain is replayed, by bisection on the iteration limit, up to
     the last iteration that fits (IPOPT is deterministic, so the replay is the
@@ -187,10 +191,16 @@ def ipopt_local(problem: Problem, tol: float, max_iter: int) -> LocalSolver:
     f, g, h = fgh(ca.DM(problem.lower) + ca.DM(problem.upper - problem.lower) * u)
     lbg = np.r_[np.full(len(ineq), -np.inf), np.zeros(len(eq))]
     limit = IterationLimit(problem.n_var, len(ineq) + len(eq))
-    solver = ca.nlpsol("ipopt", "ipopt", {"x": u, "f": f, "g": ca.vertcat(g, h)}, {
-        "print_time": False, "show_eval_warnings": False, "iteration_callback": limit,
-        "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.tol": tol,
-        "ipopt.max_iter": max_iter, "ipopt.bound_relax_factor": 0.0})
+    opts = {"print_time": False, "show_eval_warnings": False, "iteration_callback": limit,
+            "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.tol": tol,
+            "ipopt.max_iter": max_iter, "ipopt.bound_relax_factor": 0.0}
+    nlp = {"x": u, "f": f, "g": ca.vertcat(g, h)}
+    try:
+        solver = ca.nlpsol("ipopt", "ipopt", nlp, opts)
+    except RuntimeError as exc:  # a model with first derivatives only (an eigenvalue callback)
+        if "Hessian generation failed" not in str(exc):
+            raise
+        solver = ca.nlpsol("ipopt", "ipopt", nlp, {**opts, "ipopt.hessian_approximation": "limited-memory"})
 
     def run(u0: np.ndarray, iterations: int) -> tuple[dict[str, Any], dict[str, Any]]:
         limit.limit, limit.calls = iterations, 0
