@@ -23,10 +23,10 @@ from workbench.spec import (
     Spec,
     SpecError,
     check_preset,
-    resolve,
     did_you_mean,
     load_preset,
     load_spec,
+    resolve,
     to_si,
 )
 
