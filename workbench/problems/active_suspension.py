@@ -274,6 +274,7 @@ class ActiveSuspension(Family):
         result.certificate = {**result.certificate, **drawn}
         if not result.x:
             judge_design(problem, result)
+        result.outputs = json_safe(result.outputs)
         return result
 
     # ------------------------------------------------------------ report
@@ -293,21 +294,24 @@ class ActiveSuspension(Family):
             row["order"] = r.controller.get("order") if r.controller else None
             rows.append(row)
         omega = np.logspace(-1, np.log10(300.0), 300)
-        designs = {"passive (open loop)": None} | {s: loop.controller_from_record(r.controller)
-                                                    for s, r in best.items() if r.controller}
+        designs = {s: loop.controller_from_record(r.controller) for s, r in best.items() if r.controller}
+        if not any(r.certificate.get("design") == "passive" for r in best.values()):
+            designs = {"passive": None} | designs
+        colors = {s: f"C{i % 10}" for i, s in enumerate(dict.fromkeys([*designs, *best]))}
         bode = {s: response.frequency_response(k, omega, params=setup.car) for s, k in designs.items()}
         times = {s: response.time_response(k, params=setup.car) for s, k in designs.items()}
         times |= {s: response.TimeResponse(**{k: np.asarray(v) for k, v in r.certificate["bump"].items()})
                   for s, r in best.items() if "bump" in r.certificate}
         figures = [(f"Road → {label}: magnitude, passive vs each design.",
                     lines_svg({s: (b.omega, getattr(b, key)) for s, b in bode.items()},
-                              xlabel="frequency (rad/s)", ylabel=ylabel))
+                              xlabel="frequency (rad/s)", ylabel=ylabel, colors=colors))
                    for key, label, ylabel in (("xb", "body travel", "|xb / r| (m/m)"),
                                               ("sd", "suspension deflection", "|sd / r| (m/m)"),
                                               ("ab", "body acceleration", "|ab / r| (m/s² per m)"))]
         figures += [(f"{label} on the bump r(t) = 0.025 (1 − cos 8πt), 0 ≤ t ≤ 0.25 s.",
                      lines_svg({s: (tr.t, scale * getattr(tr, key)) for s, tr in times.items()},
-                               xlabel="time (s)", ylabel=ylabel, xscale="linear", yscale="linear"))
+                               xlabel="time (s)", ylabel=ylabel, xscale="linear", yscale="linear",
+                               colors=colors))
                     for key, label, ylabel, scale in (("sd", "Suspension deflection", "sd (mm)", 1e3),
                                                       ("ab", "Body acceleration", "ab (m/s²)", 1.0),
                                                       ("fs", "Actuator force", "fs (kN)", 1e-3))]
@@ -317,7 +321,7 @@ class ActiveSuspension(Family):
             figures.append((f"Robust performance μ (upper bound) over frequency, β = {setup.beta:g}, "
                             "actuator uncertainty; below 1 the performance holds for every actuator in "
                             "the set.", lines_svg(curves, xlabel="frequency (rad/s)", ylabel="μ (RP)",
-                                                  yscale="linear")))
+                                                  yscale="linear", colors=colors)))
         return {"intro": DESIGN_INTRO.format(beta=setup.beta, road=setup.road_class, speed=setup.speed),
                 "columns": [("own_hinf", "H∞ at own β", ""), *DESIGN_COLUMNS, ("order", "order", "")],
                 "rows": rows, "figures": figures}
@@ -356,6 +360,12 @@ def _best_per_solver(problem: Problem, results: Any) -> dict[str, Any]:
     return best
 
 
+def json_safe(outputs: Mapping[str, float]) -> dict[str, float | None]:
+    """Non-finite metrics as None (the report shows "—"): an unbounded worst-case gain (μ_RS ≥ 1), or
+    norms and μ of a design that is not LTI (MPC)."""
+    return {k: (float(v) if v is not None and np.isfinite(v) else None) for k, v in outputs.items()}
+
+
 def judge_design(problem: Problem, result: Any) -> None:
     """Objectives, constraints and status of a design result from its ``outputs``."""
     from workbench.problems.base import FEASIBILITY_TOL
@@ -364,6 +374,12 @@ def judge_design(problem: Problem, result: Any) -> None:
     if out["spectral_abscissa"] >= 0:
         result.status = "infeasible"
         result.message = f"closed loop unstable (pole with real part {out['spectral_abscissa']:.4g} 1/s)"
+        return
+    undefined = [n for n in [o.name for o in problem.objectives] + [c.name for c in problem.constraints]
+                 if not np.isfinite(out[n])]
+    if undefined:
+        result.status = "infeasible"
+        result.message = f"{', '.join(undefined)} not defined for this design"
         return
     result.objectives = {o.name: float(out[o.name]) for o in problem.objectives}
     result.constraints = problem.constraint_report(out)

@@ -366,7 +366,7 @@ class Problem:
 
     def baseline(self) -> dict[str, float] | None:
         """The baseline design, if every variable names one."""
-        if all(v.baseline is not None for v in self.variables):
+        if self.variables and all(v.baseline is not None for v in self.variables):
             return {v.name: float(v.baseline) for v in self.variables}
         return None
 

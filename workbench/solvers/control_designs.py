@@ -186,7 +186,7 @@ def run_mpc(problem: Problem, preset: SolverPreset, seed: int) -> Result:
     from workbench.models import road
     from workbench.models.iso2631 import wk_state_space
     from workbench.models.ride import lsim
-    from workbench.problems.active_suspension import ActiveSuspension, judge_design
+    from workbench.problems.active_suspension import ActiveSuspension, json_safe, judge_design
 
     options = resolve_options(preset)
     setup = _setup(problem, "mpc")
@@ -229,4 +229,5 @@ def run_mpc(problem: Problem, preset: SolverPreset, seed: int) -> Result:
                                                                           + iso.iterations.size),
                            history=[], certificate=cert, outputs=outputs)
     judge_design(problem, result)
+    result.outputs = json_safe(result.outputs)
     return result

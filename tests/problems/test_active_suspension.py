@@ -1,0 +1,112 @@
+"""The active-suspension family end to end: designs through the CLI, the report in a browser, and
+the per-candidate (batched Lyapunov) and per-design (state-space) paths against each other."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tests.conftest import REPO
+from workbench.control.hinf import lower_lft
+from workbench.control.interconnect import suspension_plant
+from workbench.control.loop import controller_from_record
+from workbench.control.norms import hinf_norm
+from workbench.solvers import solve
+from workbench.solvers.base import SolverPreset
+from workbench.spec import load_preset, load_spec
+from workbench.store import Store
+
+PUBLISHED = {"hinf_comfort": (0.01, 0.94), "hinf_balanced": (0.5, 0.67), "hinf_handling": (0.99, 0.89)}
+
+
+@pytest.fixture(scope="module")
+def musyn_study(tmp_path_factory):
+    from tests.conftest import run_cli
+
+    out = tmp_path_factory.mktemp("musyn")
+    proc = run_cli("compare", str(REPO / "problems" / "active_suspension_musyn.toml"), "--out", str(out),
+                   "--workers", "2", timeout=900)
+    assert proc.returncode == 0, proc.stderr
+    with Store(out / "results.sqlite") as store:
+        results = {r.solver: r for r in store.results()}
+    return out, results
+
+
+def _dense_sweep_norm(system, omega=np.logspace(-2, 4, 20001)) -> float:
+    a, b, c, d = (np.asarray(m, dtype=float) for m in (system.A, system.B, system.C, system.D))
+    eye = np.eye(a.shape[0])
+    return max(np.linalg.norm(c @ np.linalg.solve(1j * w * eye - a, b) + d, 2) for w in omega)
+
+
+def test_hinf_designs_achieve_the_published_norms_verified_twice(musyn_study):
+    _, results = musyn_study
+    for solver, (beta, published) in PUBLISHED.items():
+        r = results[solver]
+        assert r.status == "feasible", r.message
+        loop = lower_lft(suspension_plant(beta), controller_from_record(r.controller), 2, 1)
+        achieved = hinf_norm(loop).norm
+        assert achieved <= published * 1.01
+        assert r.certificate["achieved_hinf"] == pytest.approx(achieved, rel=1e-9)
+        assert _dense_sweep_norm(loop) == pytest.approx(achieved, rel=1e-4)  # a second method
+
+
+def test_musyn_holds_robust_performance_and_beats_the_nominal_designs(musyn_study):
+    _, results = musyn_study
+    mu = results["musyn"]
+    assert mu.status == "feasible", mu.message
+    assert mu.objectives["mu_rp_peak"] < 1.0
+    assert mu.certificate["mu_rp_lower"] <= mu.objectives["mu_rp_peak"] * (1 + 1e-6)
+    for solver in PUBLISHED:
+        assert mu.objectives["mu_rp_peak"] < results[solver].objectives["mu_rp_peak"]
+    best = [v for _, v in mu.history]
+    assert best == sorted(best, reverse=True) and best[-1] == pytest.approx(mu.objectives["mu_rp_peak"],
+                                                                            rel=1e-3)
+    # the H2 bound is below every design's comfort, as a lower bound must be
+    for r in results.values():
+        assert r.outputs["h2_bound_accel_rms"] <= r.outputs["accel_rms"] * (1 + 1e-9)
+
+
+def test_design_report_opens_in_a_browser(musyn_study, check_page):
+    out, results = musyn_study
+    page = check_page(out / "index.html")
+    text = page["text"]
+    assert "Designs compared" in text
+    for solver in results:
+        assert solver in text
+    assert "Robust performance μ" in text and "bump r(t) = 0.025" in text
+    assert page["nSvgs"] >= 7 + 2  # 3 Bode, 3 bump, μ; plus the comparison figures
+
+
+def test_tuned_gains_per_candidate_equal_the_design_metrics():
+    """Batched Lyapunov on the gains (what solvers see) = the state-space path of the report."""
+    problem = load_spec(REPO / "problems" / "active_suspension_pid.toml").build()
+    x = np.array([12000.0, -1000.0, 150.0, -90.0])
+    ev = problem.evaluate(x[None, :])
+    r = solve(problem, SolverPreset("pt", "casadi.ipopt", budget=1, options={"starts": 1}), 0)
+    res = problem.family.finish(problem, type(r)(**{**r.to_dict(), "x": problem.as_dict(x),
+                                                     "outputs": {}, "controller": {}}))
+    for key in ("accel_rms", "accel_wk_rms", "travel_rms", "tyre_load_rms", "force_rms"):
+        assert res.outputs[key] == pytest.approx(float(ev.outputs[key][0]), rel=1e-9)
+    assert res.outputs["spectral_abscissa"] == pytest.approx(float(ev.outputs["spectral_abscissa"][0]),
+                                                             rel=1e-9)
+
+
+def test_ipopt_tunes_the_pid_no_worse_than_a_metaheuristic():
+    problem = load_spec(REPO / "problems" / "active_suspension_pid.toml").build()
+    ip = solve(problem, load_preset("ipopt").with_budget(2000), 0)
+    de = solve(problem, load_preset("de").with_budget(2000), 0)
+    assert ip.status == "optimal", ip.message
+    assert ip.certificate["kkt_residual"] < 1e-6
+    assert ip.objectives["accel_rms"] <= de.objectives["accel_rms"] * (1 + 1e-6)
+    assert ip.outputs["spectral_abscissa"] <= -0.3 * (1 - 1e-6)
+    assert ip.outputs["accel_rms"] >= ip.outputs["h2_bound_accel_rms"]
+
+
+def test_mpc_respects_its_force_limit_and_reports_simulated_rms():
+    problem = load_spec(REPO / "problems" / "active_suspension_mpc.toml").build()
+    preset = SolverPreset("mpc_short", "mpc", options={"f_max": 400.0, "road_seconds": 4.0})
+    r = solve(problem, preset, 0)
+    assert r.status == "feasible", r.message
+    assert r.outputs["bump_force_peak"] <= 400.0 * (1 + 1e-3)
+    assert max(abs(f) for f in r.certificate["bump"]["fs"]) <= 400.0 * (1 + 1e-3)
+    assert r.outputs["hinf_norm"] is None and r.outputs["accel_rms"] > 0
