@@ -32,7 +32,10 @@ def musyn_study(tmp_path_factory):
     return out, results
 
 
-def _dense_sweep_norm(system, omega=np.logspace(-2, 4, 20001)) -> float:
+SWEEP = np.logspace(-2, 4, 20001)
+
+
+def _dense_sweep_norm(system, omega=SWEEP) -> float:
     a, b, c, d = (np.asarray(m, dtype=float) for m in (system.A, system.B, system.C, system.D))
     eye = np.eye(a.shape[0])
     return max(np.linalg.norm(c @ np.linalg.solve(1j * w * eye - a, b) + d, 2) for w in omega)
