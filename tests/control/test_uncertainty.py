@@ -105,7 +105,6 @@ def test_custom_weight() -> None:
 
 @pytest.mark.parametrize(("kwargs", "match"), [
     ({"blocks": ("actuator", "tyre")}, "distinct names from"),
-    ({"blocks": ()}, "non-empty"),
     ({"blocks": ("mass", "mass")}, "distinct"),
     ({"w_unc": _s + 1}, "w_unc is not proper"),
     ({"w_unc": 1 / (_s - 1)}, "w_unc is not stable"),

@@ -11,6 +11,9 @@ Toolbox example "Robust Control of Active Suspension")::
 with ``Wsd = β / HandlingTarget`` and ``Wab = (1 - β) / ComfortTarget``.
 Inputs ``(d1, d2, d3, u)``, outputs ``(e1, e2, e3, y1, y2)``: three
 exogenous inputs, one control, three performance outputs, two measurements.
+:func:`suspension_plant` is the nominal case (no uncertainty channel pulled out)
+of :func:`workbench.control.uncertainty.uncertain_suspension_plant`, which
+builds both; this module holds the blocks, weights and their checks.
 See ``docs/control.md``.
 """
 
@@ -19,7 +22,7 @@ from __future__ import annotations
 import control
 import numpy as np
 
-from workbench.control.plant import QuarterCarParams, quarter_car
+from workbench.control.plant import QuarterCarParams
 
 __all__ = [
     "INPUTS",
@@ -66,16 +69,6 @@ def comfort_target() -> control.TransferFunction:
     return 0.4 * (_s / 0.45 + 1) / (_s / 150 + 1)
 
 
-def _siso_tf(w: control.LTI | float, name: str) -> control.TransferFunction:
-    if isinstance(w, (int, float, np.floating, np.integer)):
-        return control.tf([float(w)], [1.0])
-    if not isinstance(w, control.LTI) or not w.isctime():
-        raise ValueError(f"{name} must be a number or a continuous-time python-control system, got {w!r}")
-    if (w.ninputs, w.noutputs) != (1, 1):
-        raise ValueError(f"{name} must be SISO, got {w.noutputs}×{w.ninputs}")
-    return w if isinstance(w, control.TransferFunction) else control.tf(w)
-
-
 def check_weight(w: control.TransferFunction, name: str) -> control.StateSpace:
     """Return ``w`` as a state space, or raise ``ValueError`` if it is improper or unstable."""
     num = np.trim_zeros(np.atleast_1d(np.asarray(w.num[0][0], dtype=float)), "f")
@@ -89,13 +82,6 @@ def check_weight(w: control.TransferFunction, name: str) -> control.StateSpace:
         worst = poles[np.argmax(poles.real)]
         raise ValueError(f"{name} is not stable (pole at {worst:.6g})")
     return control.ss(control.tf(num if num.size else [0.0], den))
-
-
-def _inverse(w: control.TransferFunction, name: str) -> control.TransferFunction:
-    num = np.trim_zeros(np.atleast_1d(np.asarray(w.num[0][0], dtype=float)), "f")
-    if num.size == 0:
-        raise ValueError(f"{name} is zero; its inverse is not defined")
-    return control.tf(w.den[0][0], num)
 
 
 def suspension_plant(
@@ -141,32 +127,8 @@ def suspension_plant(
         ``Wsd`` and ``Wab``, i.e. the inverted targets) is not SISO, not
         proper or not stable.
     """
-    if not 0.0 <= beta <= 1.0:
-        raise ValueError(f"beta must lie in [0, 1], got {beta!r}")
-    blocks = {
-        "act": _siso_tf(actuator_nominal() if act is None else act, "act"),
-        "Wroad": _siso_tf(w_road, "w_road"),
-        "Wact": _siso_tf(actuator_weight() if w_act is None else w_act, "w_act"),
-        "Wsd": beta * _inverse(_siso_tf(handling_target() if target_sd is None else target_sd, "target_sd"),
-                               "target_sd"),
-        "Wab": (1.0 - beta) * _inverse(_siso_tf(comfort_target() if target_ab is None else target_ab,
-                                                "target_ab"), "target_ab"),
-    }
-    names = {"act": "act", "Wroad": "w_road", "Wact": "w_act", "Wsd": "Wsd = beta/target_sd",
-             "Wab": "Wab = (1 - beta)/target_ab"}
-    signals = {"act": ("u", "fs"), "Wroad": ("d1", "r"), "Wact": ("u", "e1"), "Wsd": ("sd", "e3"),
-               "Wab": ("ab", "e2")}
-    systems = [
-        control.ss(check_weight(w, names[key]), inputs=signals[key][0], outputs=signals[key][1], name=key)
-        for key, w in blocks.items()
-    ]
-    car = quarter_car(params)
-    y1 = control.summing_junction(inputs=["sd", "n1"], output="y1", name="sum_y1")
-    y2 = control.summing_junction(inputs=["ab", "n2"], output="y2", name="sum_y2")
-    noise = control.ss([], [], [], np.diag([SD_NOISE, AB_NOISE]), inputs=["d2", "d3"], outputs=["n1", "n2"],
-                       name="noise")
-    p = control.interconnect(
-        [car, *systems, y1, y2, noise], inplist=list(INPUTS), outlist=list(OUTPUTS),
-        inputs=list(INPUTS), outputs=list(OUTPUTS), check_unused=False, name="suspension_plant",
-    )
+    from workbench.control.uncertainty import uncertain_suspension_plant  # builds on this module
+
+    p = uncertain_suspension_plant(beta, params, blocks=(), act=act, w_road=w_road, w_act=w_act,
+                                   target_sd=target_sd, target_ab=target_ab).plant
     return control.ss(p.A, p.B, p.C, p.D, inputs=list(INPUTS), outputs=list(OUTPUTS), name="suspension_plant")

@@ -41,8 +41,6 @@ from workbench.control.interconnect import (
     OUTPUTS,
     ROAD_WEIGHT,
     SD_NOISE,
-    _inverse,
-    _siso_tf,
     actuator_nominal,
     actuator_weight,
     check_weight,
@@ -206,6 +204,23 @@ class UncertainPlant(NamedTuple):
     structure: UncertaintyStructure
 
 
+def _siso_tf(w: control.LTI | float, name: str) -> control.TransferFunction:
+    if isinstance(w, (int, float, np.floating, np.integer)):
+        return control.tf([float(w)], [1.0])
+    if not isinstance(w, control.LTI) or not w.isctime():
+        raise ValueError(f"{name} must be a number or a continuous-time python-control system, got {w!r}")
+    if (w.ninputs, w.noutputs) != (1, 1):
+        raise ValueError(f"{name} must be SISO, got {w.noutputs}×{w.ninputs}")
+    return w if isinstance(w, control.TransferFunction) else control.tf(w)
+
+
+def _inverse(w: control.TransferFunction, name: str) -> control.TransferFunction:
+    num = np.trim_zeros(np.atleast_1d(np.asarray(w.num[0][0], dtype=float)), "f")
+    if num.size == 0:
+        raise ValueError(f"{name} is zero; its inverse is not defined")
+    return control.tf(w.den[0][0], num)
+
+
 def _uncertain_car(p: QuarterCarParams, p_mass: float, p_damper: float) -> control.StateSpace:
     """Quarter car with the mass and damper channels: inputs ``(r, fs, w_mb, w_bs)``, outputs
     ``(xb, sd, ab, z_mb, z_bs)`` (Eq. 5.49–5.50 with ``mb``, ``bs`` pulled out)."""
@@ -283,8 +298,8 @@ def uncertain_suspension_plant(
         raise ValueError(f"beta must lie in [0, 1], got {beta!r}")
     blocks = tuple(blocks)
     unknown = [b for b in blocks if b not in BLOCK_NAMES]
-    if unknown or not blocks or len(set(blocks)) != len(blocks):
-        raise ValueError(f"blocks must be a non-empty list of distinct names from {list(BLOCK_NAMES)}, "
+    if unknown or len(set(blocks)) != len(blocks):
+        raise ValueError(f"blocks must be a list of distinct names from {list(BLOCK_NAMES)}, "
                          f"got {list(blocks)}")
     if not 0.0 < p_mass < 1.0:
         raise ValueError(f"p_mass must lie in (0, 1) so that the sprung mass stays positive, got {p_mass!r}")
@@ -302,9 +317,10 @@ def uncertain_suspension_plant(
         "Wab": ((1.0 - beta) * _inverse(_siso_tf(comfort_target() if target_ab is None else target_ab,
                                                  "target_ab"), "target_ab"), "Wab = (1 - beta)/target_ab",
                 ("ab", "e2")),
-        "Wunc": (_siso_tf(uncertainty_weight() if w_unc is None else w_unc, "w_unc"), "w_unc",
-                 ("u", "z_act")),
     }
+    if "actuator" in blocks:
+        weights["Wunc"] = (_siso_tf(uncertainty_weight() if w_unc is None else w_unc, "w_unc"), "w_unc",
+                           ("u", "z_act"))
     systems = [control.ss(check_weight(w, label), inputs=sig[0], outputs=sig[1], name=key)
                for key, (w, label, sig) in weights.items()]
     w_names = [BLOCK_NAMES[b][0] for b in blocks]
