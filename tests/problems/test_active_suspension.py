@@ -113,3 +113,25 @@ def test_mpc_respects_its_force_limit_and_reports_simulated_rms():
     assert r.outputs["bump_force_peak"] <= 400.0 * (1 + 1e-3)
     assert max(abs(f) for f in r.certificate["bump"]["fs"]) <= 400.0 * (1 + 1e-3)
     assert r.outputs["hinf_norm"] is None and r.outputs["accel_rms"] > 0
+
+
+def test_a_synthesis_that_fails_numerically_is_a_failed_result_and_the_study_goes_on(tmp_path,
+                                                                                   monkeypatch):
+    import workbench.control.hinf as hinf
+    from workbench import study
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("no verified H∞ controller for γ up to 1.1e+18")
+
+    monkeypatch.setattr(hinf, "hinf_synthesis", broken)
+    spec = load_spec(REPO / "problems" / "active_suspension_hinf.toml")
+    runs = study.plan(spec, [load_preset("hinf_balanced"), load_preset("passive")], [0, 1, 2])
+    assert len(runs) == 2  # designs are deterministic: the first seed only
+    with Store(tmp_path / "results.sqlite") as store:
+        assert study.run_study(runs, store, study.SerialExecutor()) == 2
+        results = {r.solver: r for r in store.results()}
+    assert results["hinf_balanced"].status == "failed"
+    assert "no verified H∞ controller" in results["hinf_balanced"].message
+    assert results["passive"].status == "feasible"
+    open_loop = suspension_plant(0.5)[:3, :3]  # d → e with u = 0
+    assert results["passive"].objectives["hinf_norm"] == pytest.approx(hinf_norm(open_loop).norm, rel=1e-9)
