@@ -343,7 +343,8 @@ DESIGN_INTRO = ("The best run of each solver, measured on one loop (reference qu
                 "holds for the whole set). RMS on an ISO 8608 class {road} road at {speed:g} m/s. H2 bound: "
                 "the smallest RMS body acceleration any controller reaches with the design's RMS tyre load "
                 "and suspension travel; bound / RMS ab = 1 is optimal comfort at that road holding and "
-                "rattle space. Bump peaks: the reference bump.")
+                "rattle space. Bump peaks: the reference bump. —: not defined (a worst-case gain is "
+                "unbounded when μ RS ≥ 1; MPC is not LTI; only H∞ and μ designs have an own β).")
 
 
 def _best_per_solver(problem: Problem, results: Any) -> dict[str, Any]:
@@ -381,6 +382,9 @@ def judge_design(problem: Problem, result: Any) -> None:
         result.status = "infeasible"
         result.message = f"{', '.join(undefined)} not defined for this design"
         return
+    if problem.n_obj and result.certificate.get("history_of") != problem.objectives[0].name:
+        # the design's own history (γ, μ) measures something else than this spec's objective
+        result.certificate["design_history"], result.history = result.history, []
     result.objectives = {o.name: float(out[o.name]) for o in problem.objectives}
     result.constraints = problem.constraint_report(out)
     ineq, eq = problem.constraint_rows()

@@ -208,7 +208,8 @@ def location_view(problem: Problem, table: Sequence[Mapping[str, Any]],
     """
     params = {p.name: p for p in problem.family.parameters}
     return [{"name": v.name, "unit": v.unit or _unit(params, v.name), "best": best.x.get(v.name),
-             "solvers": [{"solver": t["solver"], **t["x"][v.name]} for t in table]}
+             "solvers": [{"solver": t["solver"], **t["x"][v.name]} for t in table
+                         if t["x"][v.name].get("median") is not None]}  # designs tune no variables
             for v in problem.variables]
 
 

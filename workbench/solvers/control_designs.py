@@ -85,7 +85,9 @@ def run_hinf(problem: Problem, preset: SolverPreset, seed: int) -> Result:
     res = _hinf(problem, options)
     if res.achieved > options["gamma_max"]:
         raise RuntimeError(f"no controller achieves γ ≤ {options['gamma_max']:g} (best {res.achieved:.4g})")
+    same_weights = options["beta"] == problem.family.setup(problem).beta
     cert = {"design": "hinf", "beta": options["beta"], "achieved_hinf": res.achieved,
+            "history_of": "hinf_norm" if same_weights else "hinf_norm at the option's β",
             "gamma_claimed": res.gamma, "verified_by": "Bruinsma–Steinbuch H∞ norm of F_l(P, K)",
             "controller_order": int(res.controller.nstates)}
     return design_result(problem, preset, seed, res.controller, n_evaluations=1,
@@ -124,7 +126,9 @@ def run_musyn(problem: Problem, preset: SolverPreset, seed: int) -> Result:
     res = musyn(options["beta"], iterations=options["iterations"], order=options["order"],
                 tol=options["tol"])
     history = [[step.iteration, step.best_mu] for step in res.history]
+    same_weights = options["beta"] == problem.family.setup(problem).beta
     cert = {"design": "musyn", "beta": options["beta"], "mu_rp_upper": res.mu_peak,
+            "history_of": "mu_rp_peak" if same_weights else "mu_rp_peak at the option's β",
             "mu_rp_lower": res.mu_lower,
             "iterations": [{"iteration": s.iteration, "d_order": s.order, "fit_error": s.fit_error,
                             "gamma": s.gamma, "mu_upper": s.mu_upper, "mu_lower": s.mu_lower,
