@@ -252,6 +252,11 @@ def load_spec(path: str | Path) -> Spec:
         raise SpecError(path, "family", f"unknown problem family {shape.family!r}; "
                                         f"{did_you_mean(shape.family, FAMILIES)}")
     family = FAMILIES[shape.family]
+    parameters = _parameters(path, family, shape)
+    try:
+        family().validate(parameters, list(shape.variables))
+    except ValueError as exc:
+        raise SpecError(path, "variables" if shape.variables else "parameters", str(exc)) from None
     if not shape.variables and not family.variables_optional:
         raise SpecError(path, "variables", f"{family.name} needs at least one decision variable")
     if shape.variables:
@@ -264,7 +269,7 @@ def load_spec(path: str | Path) -> Spec:
                                     + ", ".join(per_candidate))
     return Spec(path=str(path), name=shape.name or path.stem, family=shape.family,
                 title=shape.title, description=shape.description,
-                parameters=_parameters(path, family, shape),
+                parameters=parameters,
                 variables=_variables(path, family, shape),
                 objectives=_objectives(path, family, shape),
                 constraints=_constraints(path, family, shape),

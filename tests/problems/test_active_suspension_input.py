@@ -69,3 +69,37 @@ def test_infeasible_gamma_range_is_refused_before_anything_runs(tmp_path, cli):
     assert "hinf_tight.toml: options: gamma_max = 0.5 is infeasible" in line, line
     assert "smallest verified γ 0.67" in line, line
     assert not (out / "results.sqlite").exists()
+
+
+def test_a_channel_cannot_be_pid_and_lead_lag(tmp_path, cli):
+    spec = (REPO / "problems" / "active_suspension_pid.toml").read_text()
+    path = tmp_path / "mixed.toml"
+    path.write_text(spec.replace("[parameters]\n", '[parameters]\nk_sd = "1 kN/m"\n', 1))
+    proc = cli("validate", str(path))
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert proc.stderr.strip() == (f"error: {path}: variables: the sd channel is either a PID (kp_sd, ki_sd, "
+                                   "kd_sd) or a lead–lag (k_sd, zero_sd, pole_sd), not both")
+
+
+def test_lead_lag_controller_equals_its_transfer_function(tmp_path):
+    """Tuned lead–lag gains in SI give k (s/z + 1)/(s/p + 1) in kN per m (the controller's unit)."""
+    import numpy as np
+
+    from workbench.spec import load_spec
+
+    spec = (REPO / "problems" / "active_suspension_pid.toml").read_text()
+    start = spec.index("[variables.kp_sd]")
+    end = spec.index("[objectives.accel_rms]")
+    lead = ('[variables.k_sd]\nlower = "-20 kN/m"\nupper = "20 kN/m"\n\n[variables.pole_sd]\n'
+            'lower = "10 1/s"\nupper = "1000 1/s"\n\n')
+    path = tmp_path / "lead_lag.toml"
+    path.write_text(spec[:start] + lead + spec[end:])
+    problem = load_spec(path).build()
+    k = problem.family.controller(problem, {"k_sd": 5000.0, "pole_sd": 200.0})
+    for w in (0.5, 10.0, 80.0):
+        s = 1j * w
+        expected = 5.0 * (s / 10.0 + 1) / (s / 200.0 + 1)  # zero_sd default 10 rad/s; kN/m
+        assert complex(k(s)[0, 0]) == pytest.approx(expected, rel=1e-12)
+        assert abs(complex(k(s)[0, 1])) == 0.0
+    ev = problem.evaluate(np.array([[5000.0, 200.0], [5000.0, -1.0]]))
+    assert ev.domain[0] == 0 and ev.domain[1] > 0 and "pole_sd = -1 must be > 0" in ev.reasons[1]

@@ -22,7 +22,7 @@ judged two ways:
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import cached_property
 from typing import TYPE_CHECKING, Any
@@ -120,6 +120,10 @@ class ControlSetup:
         return (self.car.mb + self.car.mw) * GRAVITY
 
 
+#: gain name in :class:`FixedStructure` → (parameter prefix, scaled by the force unit)
+GAIN_PARAMETERS = {"kp": ("kp", True), "ki": ("ki", True), "kd": ("kd", True), "k": ("k", True),
+                   "z": ("zero", False), "p": ("pole", False)}
+
 GAINS = (
     Parameter("kp_sd", 0.0, "N/m", "proportional gain on suspension deflection (KP)"),
     Parameter("ki_sd", 0.0, "N/(m*s)", "integral gain on suspension deflection (KI)"),
@@ -127,6 +131,12 @@ GAINS = (
     Parameter("kp_ab", 0.0, "N*s^2/m", "proportional gain on body acceleration"),
     Parameter("ki_ab", 0.0, "N*s/m", "integral gain on body acceleration (skyhook-like)"),
     Parameter("kd_ab", 0.0, "N*s^3/m", "derivative gain on body acceleration"),
+    Parameter("k_sd", 0.0, "N/m", "lead–lag k (s/z + 1)/(s/p + 1) on suspension deflection: gain k"),
+    Parameter("zero_sd", 10.0, "1/s", "lead–lag zero z on suspension deflection (rad/s)"),
+    Parameter("pole_sd", 100.0, "1/s", "lead–lag pole p on suspension deflection (rad/s)"),
+    Parameter("k_ab", 0.0, "N*s^2/m", "lead–lag k (s/z + 1)/(s/p + 1) on body acceleration: gain k"),
+    Parameter("zero_ab", 10.0, "1/s", "lead–lag zero z on body acceleration (rad/s)"),
+    Parameter("pole_ab", 100.0, "1/s", "lead–lag pole p on body acceleration (rad/s)"),
 )
 
 
@@ -194,31 +204,46 @@ class ActiveSuspension(Family):
                             uncertainty_weight=str(v["uncertainty_weight"]))
 
     # ----------------------------------------------------- per candidate
+    def validate(self, parameters: Mapping[str, Any], variables: Sequence[str]) -> None:
+        self.structure({**parameters, **{v: np.zeros(1) for v in variables}})
+
     @staticmethod
     def structure(values: Mapping[str, Any]) -> FixedStructure:
-        """PID terms present on each channel: gains that are variables or non-zero (none: passive)."""
-        from workbench.control.fixed_structure import PID, FixedStructure
-
-        def terms(channel: str) -> str:
-            return "".join(t for t in "pid" if _present(values[f"k{t}_{channel}"]))
+        """Each channel's structure: PID terms whose gains are variables or non-zero, or a lead–lag
+        when its gain ``k_<channel>`` is; neither on both channels: the passive suspension."""
+        from workbench.control.fixed_structure import PID, FixedStructure, LeadLag
 
         tau = float(values["derivative_filter"])
-        sd, ab = terms("sd"), terms("ab")
-        if not (sd or ab):
-            sd = "p"  # kp = 0: the passive suspension
-        return FixedStructure(sd=PID(sd, tau) if sd else None, ab=PID(ab, tau) if ab else None)
+
+        def channel(name: str) -> PID | LeadLag | None:
+            terms = "".join(t for t in "pid" if _present(values[f"k{t}_{name}"]))
+            if _present(values[f"k_{name}"]):
+                if terms:
+                    raise ValueError(f"the {name} channel is either a PID (kp_{name}, ki_{name}, kd_{name}) "
+                                     f"or a lead–lag (k_{name}, zero_{name}, pole_{name}), not both")
+                return LeadLag()
+            return PID(terms, tau) if terms else None
+
+        sd, ab = channel("sd"), channel("ab")
+        if sd is None and ab is None:
+            sd = PID("p", tau)  # kp = 0: the passive suspension
+        return FixedStructure(sd=sd, ab=ab)
 
     @staticmethod
     def _gains(values: Mapping[str, Any], structure: FixedStructure) -> Any:
-        """The gain vector in the controller's units (kN per measurement unit), NumPy ``(n, g)`` or CasADi."""
+        """The gain vector in the controller's units (kN per measurement unit; zeros and poles in
+        rad/s), NumPy ``(n, g)`` or CasADi."""
         import casadi as ca
 
         force_unit = CARS[str(values["car"])]().force_unit
-        cols = [values["k" + name.split(".")[1][1] + "_" + name.split(".")[0]] for name in structure.names]
+        cols = []
+        for name in structure.names:  # "sd.kp", "ab.k", "ab.z", ...
+            channel, gain = name.split(".")
+            param, scale = GAIN_PARAMETERS[gain]
+            cols.append(values[f"{param}_{channel}"] / (force_unit if scale else 1.0))
         if any(bk.is_symbolic(c) for c in cols):
-            return ca.vertcat(*cols) / force_unit
-        return np.column_stack(np.broadcast_arrays(*[np.atleast_1d(np.asarray(c, float)) for c in cols])) \
-            / force_unit
+            return ca.vertcat(*cols)
+        return np.column_stack(np.broadcast_arrays(*[np.atleast_1d(np.asarray(c, float)) for c in cols]))
 
     def model(self, values: Mapping[str, Any]) -> dict[str, Any]:
         from workbench.control import stochastic
@@ -243,6 +268,9 @@ class ActiveSuspension(Family):
     def domain(self, values: Mapping[str, Any], n: int,
                outputs: Mapping[str, np.ndarray]) -> tuple[np.ndarray, list[str | None]]:
         check = DomainCheck(values, n)
+        for channel in ("sd", "ab"):
+            if _present(values[f"k_{channel}"]):
+                check.positive(f"zero_{channel}", f"pole_{channel}", why=" (lead–lag zero and pole)")
         abscissa = np.asarray(outputs["spectral_abscissa"], dtype=float)
         check.require(abscissa < 0, np.maximum(abscissa, 0) + 1.0,
                       lambda i: f"closed loop unstable (pole with real part {abscissa[i]:.4g} 1/s)")

@@ -17,7 +17,7 @@ solvers see one convention; reports show the raw value and the limit.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Literal
 
@@ -184,6 +184,10 @@ class Family:
     def figures(self, problem: Problem, x_best: Mapping[str, float]) -> list[tuple[str, str]]:
         """Family-specific report figures as (caption, inline SVG) pairs."""
         return []
+
+    def validate(self, parameters: Mapping[str, Any], variables: Sequence[str]) -> None:
+        """Refuse a combination of parameters and decision variables the model cannot take
+        (raise ``ValueError`` saying what is wrong); single values are checked by the spec loader."""
 
     def design_section(self, problem: Problem, results: Any) -> dict[str, Any] | None:
         """A report section comparing the runs' designs: ``{"intro", "columns", "rows", "figures"}``.
