@@ -64,6 +64,7 @@ class Result:
 
     @property
     def ok(self) -> bool:
-        """True when the run produced a feasible point (or a controller)."""
+        """True when the run produced a feasible point, or a design measured by its outputs."""
         return self.status in ("optimal", "feasible", "budget") and bool(self.x or self.pareto
-                                                                           or self.controller)
+                                                                           or self.controller
+                                                                           or self.outputs)

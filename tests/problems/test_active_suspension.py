@@ -113,6 +113,10 @@ def test_mpc_respects_its_force_limit_and_reports_simulated_rms():
     assert r.outputs["bump_force_peak"] <= 400.0 * (1 + 1e-3)
     assert max(abs(f) for f in r.certificate["bump"]["fs"]) <= 400.0 * (1 + 1e-3)
     assert r.outputs["hinf_norm"] is None and r.outputs["accel_rms"] > 0
+    section = problem.family.design_section(problem, [r])
+    assert [row["solver"] for row in section["rows"]] == ["mpc_short"]
+    assert section["rows"][0]["bump_force_peak"] == r.outputs["bump_force_peak"]
+    assert "mpc_short" in section["figures"][3][1]  # drawn in the bump response with passive
 
 
 def test_a_synthesis_that_fails_numerically_is_a_failed_result_and_the_study_goes_on(tmp_path,
