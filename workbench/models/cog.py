@@ -5,15 +5,15 @@ the left/right split (Eq. 3.4) and the height from one axle load with the other 
 lifted (Eq. 3.5–3.6). Here any number of readings, each with its standard deviation,
 determine the unknowns ``θ = (m, x_G, y_G, z_G)`` by weighted least squares:
 
-- a reading is ``m g`` times a share that depends on the CoG (:mod:`workbench.models.stability`).
-  Axle loads, totals, and left/right loads when the tracks are equal are *linear* in the
-  moments ``β = (m, m x_G, m y_G, m z_G)``: :func:`linear_wls` solves that WLS with CVXPY
+- every reading is *linear* in the moments ``β = (m, m x_G, m y_G, m z_G)``
+  (:mod:`workbench.models.stability`): :func:`linear_wls` solves that WLS with CVXPY
   (Clarabel or OSQP) or the normal equations, and carries the covariance to ``θ`` by the
   delta method;
-- :func:`estimate_cog` solves for ``θ`` itself by nonlinear least squares
-  (``scipy.optimize.least_squares``, exact Jacobian), which also takes single-wheel
-  readings, and reports the Gauss–Newton covariance ``(Jᵀ W J)⁻¹``, confidence
-  ellipses, residuals and an identifiability verdict.
+- the CoG coordinates are ratios of moments, so :func:`estimate_cog` solves for ``θ``
+  itself by nonlinear least squares (``scipy.optimize.least_squares``, exact Jacobian) and
+  reports the Gauss–Newton covariance ``(Jᵀ W J)⁻¹``, confidence ellipses, residuals and an
+  identifiability verdict. The two agree (``θ`` is a reparametrisation of ``β``), which the
+  tests check.
 
 Readings are CSV rows ``kind, axis, angle_deg, value_N, sd_N`` (see ``docs/cog.md``).
 """
@@ -285,19 +285,20 @@ def synthesise_readings(truth: RigidVehicle, design: WeighingDesign, sd: Any, rn
 # -------------------------------------------------------------------------------------------- model
 
 class _Model:
-    """Readings as functions of ``θ = (m, x_G, y_G, z_G)``: ``v = m g [s P_f(y') + (1 - s) P_r(y')]``.
+    """Readings as functions of ``θ = (m, x_G, y_G, z_G)``: ``v = m g [p_r + s (p_f - p_r) + q y']``.
 
     ``s = a0 + ax x_G + az z_G`` is the front axle's share, ``y' = y_G + cz z_G`` the lateral
-    position of the CoG's vertical on the ground plane, and ``P(y') = p + q y'`` the fraction of
-    an axle's load the reading sums (``p`` = half the number of its wheels weighed,
-    ``q = (left - right)/T``).
+    position of the CoG's vertical on the ground plane (``stability.loads``); ``p_f``, ``p_r``
+    are half the number of front and rear wheels the reading sums and
+    ``q = ρ (c_FL - c_FR)/T_f + (1 - ρ)(c_RL - c_RR)/T_r``.
     """
 
     def __init__(self, readings: Readings, geometry: VehicleGeometry) -> None:
         c = np.array([KINDS[k] for k in readings.kind]).reshape(-1, 4)
         self.pf, self.pr = (c[:, 0] + c[:, 1]) / 2, (c[:, 2] + c[:, 3]) / 2
-        self.qf = (c[:, 0] - c[:, 1]) / geometry.track_front
-        self.qr = (c[:, 2] - c[:, 3]) / geometry.track_rear
+        rho = geometry.roll_share_front
+        self.q = rho * (c[:, 0] - c[:, 1]) / geometry.track_front \
+            + (1 - rho) * (c[:, 2] - c[:, 3]) / geometry.track_rear
         self.a0, self.ax, self.az = front_share_coefficients(geometry, readings.axis, readings.angle)
         self.cz = lateral_shift_coefficient(readings.axis, readings.angle)
         self.value, self.sd = readings.value, readings.sd
@@ -308,44 +309,30 @@ class _Model:
         """Natural units of the unknowns: ``(|m|, L, T, L)``."""
         return np.concatenate([[abs(theta[0])], self.scale[1:]])
 
-    @property
-    def linear(self) -> np.ndarray:
-        """Readings linear in ``β = (m, m x_G, m y_G, m z_G)``: both axles weigh the same lateral fraction."""
-        return np.isclose(self.qf, self.qr, rtol=0.0, atol=1e-12)
-
     def design_matrix(self) -> np.ndarray:
-        """``A`` with ``v = A β`` for the linear readings (rows of the others are meaningless)."""
-        dp, q = self.pf - self.pr, self.qf
-        return GRAVITY * np.column_stack([self.pr + self.a0 * dp, self.ax * dp, q,
-                                          self.az * dp + q * self.cz])
+        """``A`` with ``v = A β``, ``β = (m, m x_G, m y_G, m z_G)``."""
+        dp = self.pf - self.pr
+        return GRAVITY * np.column_stack([self.pr + self.a0 * dp, self.ax * dp, self.q,
+                                          self.az * dp + self.q * self.cz])
 
     def predict(self, theta: np.ndarray) -> np.ndarray:
         m, x, y, z = theta
-        s, yl = self.a0 + self.ax * x + self.az * z, y + self.cz * z
-        return m * GRAVITY * (s * (self.pf + self.qf * yl) + (1 - s) * (self.pr + self.qr * yl))
+        return self.design_matrix() @ np.array([m, m * x, m * y, m * z])
 
     def jacobian(self, theta: np.ndarray) -> np.ndarray:
+        """``∂v/∂θ = A ∂β/∂θ``."""
         m, x, y, z = theta
-        s, yl = self.a0 + self.ax * x + self.az * z, y + self.cz * z
-        w = m * GRAVITY
-        d_s = w * (self.pf - self.pr + (self.qf - self.qr) * yl)
-        d_yl = w * (s * self.qf + (1 - s) * self.qr)
-        d_m = GRAVITY * (s * (self.pf + self.qf * yl) + (1 - s) * (self.pr + self.qr * yl))
-        return np.column_stack([d_m, d_s * self.ax, d_yl, d_s * self.az + d_yl * self.cz])
+        d_beta = np.array([[1.0, 0, 0, 0], [x, m, 0, 0], [y, 0, m, 0], [z, 0, 0, m]])
+        return self.design_matrix() @ d_beta
 
     def initial_guess(self) -> np.ndarray:
-        """Mass from the readings' scale at a centred CoG; position from the linear readings' min-norm WLS."""
-        centred = np.array([1.0, self.scale[1] / 2, 0.0, 0.0])
-        share = self.predict(centred)
-        m0 = float(np.median(self.value[share > 0] / share[share > 0])) if np.any(share > 0) else 1.0
-        lin = self.linear
-        if lin.sum() == 0:
-            return centred * np.array([m0, 1, 1, 1])
-        a = self.design_matrix()[lin] / self.sd[lin, None]
-        beta = np.linalg.lstsq(a, self.value[lin] / self.sd[lin], rcond=None)[0]
+        """The min-norm linear WLS in ``β`` mapped to ``θ`` (a centred CoG if its mass is not positive)."""
+        a = self.design_matrix() / self.sd[:, None] * np.concatenate([[1.0], self.scale[1:]])
+        beta = np.linalg.lstsq(a, self.value / self.sd, rcond=None)[0]
         if not beta[0] > 0:
-            return centred * np.array([m0, 1, 1, 1])
-        return np.concatenate([[beta[0]], beta[1:] / beta[0]])
+            m0 = float(np.sum(self.value) / np.sum(a[:, 0] * self.sd))
+            return np.array([abs(m0) or 1.0, self.scale[1] / 2, 0.0, 0.0])
+        return np.concatenate([[beta[0]], beta[1:] / beta[0] * self.scale[1:]])
 
 
 # -------------------------------------------------------------------------------- linear WLS (convex)
@@ -390,18 +377,13 @@ def linear_wls(readings: Readings, geometry: VehicleGeometry, solver: str = "cla
     Raises
     ------
     ValueError
-        If a reading is not linear in ``β`` (a single wheel, or left/right with unequal tracks),
-        or the solver is unknown.
+        If the solver is unknown.
     UnidentifiableDesign
         If ``A`` is rank deficient.
     """
     if solver not in LINEAR_SOLVERS:
         raise ValueError(f"linear_wls: solver '{solver}' unknown (allowed: {', '.join(LINEAR_SOLVERS)})")
     model = _Model(readings, geometry)
-    if not model.linear.all():
-        i = int(np.flatnonzero(~model.linear)[0])
-        raise ValueError(f"{readings.source}: row {readings.row[i]}: a {readings.kind[i]} reading is not "
-                         "linear in the moments; use estimate_cog")
     m0 = model.initial_guess()[0]
     scale = m0 * model.scale
     a = model.design_matrix() / readings.sd[:, None] * scale
@@ -475,7 +457,7 @@ def _identifiability(model: _Model, readings: Readings, theta: np.ndarray,
         return Identifiability(kappa, threshold, weakest, ok, message)
     names = [n for n, w in sorted(weakest.items(), key=lambda kv: -abs(kv[1])) if abs(w) >= 0.3]
     tilted = readings.axis != "level"
-    lateral = (model.qf != 0) | (model.qr != 0)
+    lateral = model.q != 0
     hints = []
     if len(readings) < 4:
         hints.append(f"{len(readings)} readings for 4 unknowns")
@@ -551,7 +533,7 @@ class CogEstimate:
         stated sds are too small or the model does not fit).
     identifiability : Identifiability
     linear : LinearFit or None
-        The linear WLS (when every reading is linear in the moments).
+        The linear WLS in the moments (None if it was skipped).
     level : float
         Default confidence level for :meth:`ellipse` and :meth:`covers`.
     """
@@ -601,10 +583,10 @@ def estimate_cog(readings: Readings, geometry: VehicleGeometry, level: float = 0
     """Mass and CoG from weighbridge readings by weighted nonlinear least squares.
 
     Minimises ``Σ ((v_i - v_i(θ))/σ_i)²`` over ``θ = (m, x_G, y_G, z_G)`` with
-    ``scipy.optimize.least_squares`` and the exact Jacobian, started from the linear WLS
-    (:func:`linear_wls`) when every reading is linear in the moments, else from a min-norm
-    linear guess. The covariance is the Gauss–Newton ``(Jᵀ W J)⁻¹`` with the stated sds (not
-    rescaled by χ²/dof; ``p_value`` tests them).
+    ``scipy.optimize.least_squares`` and the exact Jacobian, started from the linear WLS in
+    the moments (:func:`linear_wls`, or the min-norm least squares if that is skipped). The
+    covariance is the Gauss–Newton ``(Jᵀ W J)⁻¹`` with the stated sds (not rescaled by
+    χ²/dof; ``p_value`` tests them).
 
     Parameters
     ----------
@@ -637,7 +619,7 @@ def estimate_cog(readings: Readings, geometry: VehicleGeometry, level: float = 0
     if not check.ok:
         raise UnidentifiableDesign(check.message)
     linear = None
-    if linear_solver is not None and model.linear.all():
+    if linear_solver is not None:
         linear = linear_wls(readings, geometry, linear_solver)
         theta0 = linear.theta
     sd = readings.sd

@@ -13,9 +13,11 @@ support acts straight below its axle centre: with static loaded radii ``r_f``, `
 the height that moves the load is ``z_G - r`` (radii 0, the default, give the book's
 Eq. 3.5 exactly). A sideways tilt (left side up) rotates the vehicle about a longitudinal
 axis with the contact points fixed, as on a tilting platform. Four wheels on the ground
-are statically indeterminate; the split used here gives each axle's load to its two
-wheels as if that axle carried it at the CoG's lateral position, which satisfies all
-three equilibrium equations.
+are statically indeterminate: the axle loads follow from equilibrium alone, but how the
+roll moment ``m g y'`` divides between the axles needs one more assumption, the front
+axle's share ``ρ`` (``VehicleGeometry.roll_share_front``). The default
+``ρ = T_f²/(T_f² + T_r²)`` is a rigid body on four tyres of equal vertical stiffness
+(``1/2`` for equal tracks); a tractor with a pivoting front axle has ``ρ = 0``.
 """
 
 from __future__ import annotations
@@ -60,6 +62,9 @@ class VehicleGeometry:
     radius_front, radius_rear : float
         Static loaded wheel radii ``r_f``, ``r_r``, m: the axle centres' heights, about which
         an axle lift rotates the vehicle. 0 (default) is the book's Eq. 3.5.
+    roll_share_front : float
+        Front axle's share ``ρ`` of the roll moment, in [0, 1]; defaults to
+        ``T_f²/(T_f² + T_r²)`` (equal tyre stiffnesses); 0 for a pivoting front axle.
     """
 
     wheelbase: float
@@ -67,10 +72,16 @@ class VehicleGeometry:
     track_rear: float = None  # type: ignore[assignment]
     radius_front: float = 0.0
     radius_rear: float = 0.0
+    roll_share_front: float = None  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
         if self.track_rear is None:
             object.__setattr__(self, "track_rear", self.track_front)
+        if self.roll_share_front is None:
+            tf2, tr2 = self.track_front ** 2, self.track_rear ** 2
+            object.__setattr__(self, "roll_share_front", tf2 / (tf2 + tr2))
+        if not 0.0 <= self.roll_share_front <= 1.0:
+            raise ValueError(f"VehicleGeometry: roll_share_front = {self.roll_share_front} must be in [0, 1]")
         for name in ("wheelbase", "track_front", "track_rear"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"VehicleGeometry: {name} = {getattr(self, name)} must be positive")
@@ -221,8 +232,9 @@ def loads(geometry: VehicleGeometry, mass: Any, x_G: Any, y_G: Any, z_G: Any, ax
     """Static wheel loads of a rigid vehicle, level or tilted (Eq. 3.3–3.6).
 
     Axle loads ``W_f = m g s_f``, ``W_r = m g (1 - s_f)`` (:func:`front_share_coefficients`);
-    each splits over its wheels as ``W (1/2 ± y'/T)`` with ``y'`` from
-    :func:`lateral_shift_coefficient` (the level form is Eq. 3.4). All arguments broadcast.
+    wheels ``W_f/2 ± ρ m g y'/T_f`` and ``W_r/2 ± (1 - ρ) m g y'/T_r`` (left +), with ``y'``
+    from :func:`lateral_shift_coefficient`, so the left-hand wheels carry
+    ``m g (1/2 + y'/T)`` for equal tracks (Eq. 3.4). All arguments broadcast.
 
     Parameters
     ----------
@@ -252,6 +264,7 @@ def loads(geometry: VehicleGeometry, mass: Any, x_G: Any, y_G: Any, z_G: Any, ax
     front_share = a0 + ax * x_G + az * z_G
     lateral = y_G + lateral_shift_coefficient(axis, angle) * z_G
     weight = np.multiply(mass, GRAVITY)
-    front, rear = weight * front_share, weight * (1.0 - front_share)
-    uf, ur = lateral / geometry.track_front, lateral / geometry.track_rear
-    return Loads(front * (0.5 + uf), front * (0.5 - uf), rear * (0.5 + ur), rear * (0.5 - ur))
+    front, rear = weight * front_share / 2, weight * (1.0 - front_share) / 2
+    rho = geometry.roll_share_front
+    df, dr = weight * lateral * rho / geometry.track_front, weight * lateral * (1 - rho) / geometry.track_rear
+    return Loads(front + df, front - df, rear + dr, rear - dr)
