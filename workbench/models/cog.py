@@ -124,8 +124,9 @@ class Readings:
             non-positive sd, or a duplicate row.
         """
         kind, axis = np.asarray(kind, dtype=str), np.asarray(axis, dtype=str)
-        angle_deg, value, sd = (np.asarray(v, dtype=float) for v in (angle_deg, value, sd))
-        n = len(value)
+        n = len(kind)
+        angle_deg, value, sd = (np.broadcast_to(np.asarray(v, dtype=float), (n,))
+                                for v in (angle_deg, value, sd))
         row = np.arange(2, n + 2) if row is None else np.asarray(row, dtype=int)
         if n == 0:
             raise ValueError(f"{source}: no readings")
@@ -397,7 +398,7 @@ def linear_wls(readings: Readings, geometry: VehicleGeometry, solver: str = "cla
     else:
         var = cp.Variable(4)
         problem = cp.Problem(cp.Minimize(cp.sum_squares(a @ var - b)))
-        options = {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iter": 100000, "polish": True} \
+        options = {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iter": 100000, "polishing": True} \
             if solver == "osqp" else {}
         problem.solve(solver=solver.upper(), **options)
         if problem.status != cp.OPTIMAL:
@@ -472,7 +473,7 @@ def _identifiability(model: _Model, readings: Readings, theta: np.ndarray,
         hints.append("no axle or single-wheel reading (they give the fore-and-aft position)")
     combo = " + ".join(f"{w:.2f}·{n}" for n, w in weakest.items() if n in names)
     message = (f"{readings.source}: {', '.join(names)} not identifiable from these readings: condition "
-               f"number of the weighted Jacobian {kappa:.3g} > {threshold:g} (weakest combination {combo})"
+               f"number of the weighted Jacobian {kappa:.3g} > {threshold:.3g} (weakest combination {combo})"
                + (f"; {'; '.join(hints)}" if hints else ""))
     return Identifiability(kappa, threshold, weakest, ok, message)
 
