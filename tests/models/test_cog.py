@@ -199,7 +199,7 @@ def _tilt_design(tilt_deg: float) -> cog.WeighingDesign:
 
 def test_a_small_tilt_angle_is_flagged_with_the_condition_number():
     readings = cog.synthesise_readings(TRUTH, _tilt_design(0.5), SD, np.random.default_rng(1))
-    with pytest.warns(cog.PoorlyIdentified, match=r"z_G not identifiable.*condition number .* > 100.*"
+    with pytest.warns(cog.PoorlyIdentified, match=r"z_G poorly identified.*condition number .* > 100.*"
                                                   r"tilt angle, 0\.5°, is too small"):
         estimate = cog.estimate_cog(readings, GEOMETRY)
     assert not estimate.identifiability.ok

@@ -447,7 +447,7 @@ def _identifiability(model: _Model, readings: Readings, theta: np.ndarray,
                      threshold: float) -> Identifiability:
     natural = model.natural(theta)
     jw = model.jacobian(theta) / readings.sd[:, None] * natural
-    _, sv, vt = np.linalg.svd(jw, full_matrices=True)
+    _, sv, vt = np.linalg.svd(jw, full_matrices=False)
     kappa = float(sv[0] / sv[-1]) if len(sv) == 4 and sv[-1] > 0 else np.inf
     weak = vt[-1] * np.sign(vt[-1][np.argmax(np.abs(vt[-1]))])
     weakest = dict(zip(UNKNOWNS, weak.tolist()))
@@ -472,7 +472,8 @@ def _identifiability(model: _Model, readings: Readings, theta: np.ndarray,
     if "x_G" in names and not (model.pf != model.pr).any():
         hints.append("no axle or single-wheel reading (they give the fore-and-aft position)")
     combo = " + ".join(f"{w:.2f}·{n}" for n, w in weakest.items() if n in names)
-    message = (f"{readings.source}: {', '.join(names)} not identifiable from these readings: condition "
+    verdict = "not identifiable" if kappa > SINGULAR else "poorly identified"
+    message = (f"{readings.source}: {', '.join(names)} {verdict} from these readings: condition "
                f"number of the weighted Jacobian {kappa:.3g} > {threshold:.3g} (weakest combination {combo})"
                + (f"; {'; '.join(hints)}" if hints else ""))
     return Identifiability(kappa, threshold, weakest, ok, message)
