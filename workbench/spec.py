@@ -122,8 +122,13 @@ class Spec:
 
     @property
     def sha256(self) -> str:
-        """Hash of what defines the problem (not the study): same problem, same hash."""
-        body = {"family": self.family, "parameters": self.parameters,
+        """Hash of what defines the problem (not the study): same problem, same hash.
+
+        A data-file parameter counts by its content, not by where the file lies."""
+        files = {p.name for p in FAMILIES[self.family].parameters if p.file}
+        parameters = {k: ("sha256:" + hashlib.sha256(Path(str(v)).read_bytes()).hexdigest()
+                          if k in files else v) for k, v in self.parameters.items()}
+        body = {"family": self.family, "parameters": parameters,
                 "variables": [vars(v) for v in self.variables],
                 "objectives": [vars(o) for o in self.objectives],
                 "constraints": [vars(c) for c in self.constraints]}
@@ -294,6 +299,8 @@ def _parameters(path: Path, family: type[Family], shape: SpecFile) -> dict[str, 
                 raise SpecError(path, key, f"{raw!r} is not allowed; allowed: {', '.join(p.choices)}")
             values[p.name] = str(raw)
         elif p.parse is not None:
+            if p.file and isinstance(raw, str):
+                raw = str((path.parent / raw).resolve())
             try:
                 values[p.name] = p.parse(raw)
             except ValueError as exc:

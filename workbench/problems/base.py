@@ -43,6 +43,7 @@ class Parameter:
     # for text parameters (a transfer function, a list of names): returns the canonical text or raises
     # ValueError saying what is wrong and what is allowed
     parse: Callable[[Any], str] | None = None
+    file: bool = False  # a data file next to the spec: its path is resolved there, its content hashed
 
 
 @dataclass(frozen=True)

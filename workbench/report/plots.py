@@ -114,7 +114,8 @@ def transmissibility_svg(freq: np.ndarray, curves: Mapping[str, np.ndarray], yla
 @_styled
 def lines_svg(curves: Mapping[str, tuple[np.ndarray, np.ndarray]], *, xlabel: str, ylabel: str,
               xscale: str = "log", yscale: str = "log",
-              colors: Mapping[str, str] | None = None) -> str:
+              colors: Mapping[str, str] | None = None,
+              points: Mapping[str, tuple[Sequence[float], Sequence[float]]] | None = None) -> str:
     """Curves (label → ``(x, y)``, each its own abscissa) on one axes.
 
     Parameters
@@ -127,6 +128,8 @@ def lines_svg(curves: Mapping[str, tuple[np.ndarray, np.ndarray]], *, xlabel: st
         ``"log"`` or ``"linear"``.
     colors
         Label to colour; the colour cycle for labels it does not name.
+    points
+        Label to marked points ``(x, y)`` (e.g. the optimum), drawn as black markers.
 
     Returns
     -------
@@ -138,6 +141,8 @@ def lines_svg(curves: Mapping[str, tuple[np.ndarray, np.ndarray]], *, xlabel: st
     for label, (x, y) in curves.items():
         xs, ys = _subsample(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
         ax.plot(xs, ys, label=label, linewidth=1.4, color=cmap[label])
+    for label, (x, y) in (points or {}).items():
+        ax.plot(x, y, "o", color="black", markersize=6, label=label, zorder=5)
     ax.set_xscale(xscale)
     ax.set_yscale(yscale)
     ax.set_xlabel(xlabel)

@@ -1,0 +1,70 @@
+"""Tractor ballast and hitch: the soil-limited pull against a root finder, the optimum by IPOPT
+against a metaheuristic, and the report's stability figures."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from tests.conftest import REPO
+from workbench.models import tractor_stability as ts
+from workbench.problems.tractor_ballast import GRAVITY, soil_limited_pull
+from workbench.report import render_run
+from workbench.solvers import solve
+from workbench.spec import load_preset, load_spec
+
+SPEC = REPO / "problems" / "tractor_ballast_drawbar.toml"
+
+
+def _values(**x):
+    problem = load_spec(SPEC).build()
+    return {**problem.parameters, "ballast_mass": 400.0, "ballast_position": 2.3, "hitch_height": 0.45,
+            **x}
+
+
+@pytest.mark.parametrize("slope_deg", [-5.0, 0.0, 5.0, 12.0])
+def test_soil_limited_pull_balances_traction_and_mohr_coulomb(slope_deg):
+    v = _values(slope=np.radians(slope_deg))
+    m = v["tractor_mass"] + v["ballast_mass"]
+    x_g = (v["tractor_mass"] * v["cog_ahead"] + v["ballast_mass"] * v["ballast_position"]) / m
+    z_g = (v["tractor_mass"] * v["cog_height"] + v["ballast_mass"] * v["ballast_height"]) / m
+    a = v["slope"]
+
+    def surplus(pull):  # written out: moments about the rear contact, Eq. 3.7, 3.9, 1.8
+        moment = m * GRAVITY * (x_g * np.cos(a) - z_g * np.sin(a)) - pull * v["hitch_height"]
+        front = moment / v["wheelbase"]
+        rear = m * GRAVITY * np.cos(a) - front
+        return v["contact_area"] * v["cohesion"] + rear * np.tan(v["friction_angle"]) - (
+            m * GRAVITY * np.sin(a) + pull)
+
+    assert soil_limited_pull(v) == pytest.approx(brentq(surplus, -1e5, 1e5, xtol=1e-9), rel=1e-10)
+
+
+def test_ipopt_optimum_is_no_worse_than_a_metaheuristic_and_keeps_the_steering_share():
+    problem = load_spec(SPEC).build()
+    ip = solve(problem, load_preset("ipopt").with_budget(2000), 0)
+    de = solve(problem, load_preset("de").with_budget(2000), 0)
+    assert ip.status == "optimal", ip.message
+    assert ip.certificate["kkt_residual"] < 1e-6
+    assert ip.objectives["drawbar_pull"] >= de.objectives["drawbar_pull"] * (1 - 1e-6)
+    assert ip.constraints["front_load_ratio"]["active"]
+    assert ip.outputs["front_load_ratio"] == pytest.approx(0.2, abs=1e-8)
+    assert 0 < ip.outputs["overturn_margin"] < 1
+    # the optimum beats the unballasted baseline, which cannot steer
+    base = problem.evaluate_point(problem.baseline())
+    assert base.outputs["front_load_ratio"][0] < 0.2
+
+
+def test_ballast_report_draws_the_stability_boundary(tmp_path):
+    problem = load_spec(SPEC).build()
+    r = solve(problem, load_preset("ipopt").with_budget(2000), 0)
+    page = render_run(problem, r, tmp_path, load_preset("ipopt")).read_text()
+    assert page.count("<svg") >= 3 and "Stability boundary over slope" in page
+    v = {**problem.parameters, **r.x}
+    m = v["tractor_mass"] + v["ballast_mass"]
+    x_g = (v["tractor_mass"] * 0.54 + v["ballast_mass"] * v["ballast_position"]) / m
+    tractor = ts.Tractor(m * GRAVITY, x_g, (v["tractor_mass"] * 0.766 + v["ballast_mass"] * 0.6) / m, 1.88)
+    limit = ts.limit_drawbar_pull(tractor, ts.Hitch(v["hitch_height"]), v["slope"])
+    assert r.outputs["limit_drawbar_pull"] == pytest.approx(limit, rel=1e-12)
+    assert r.outputs["limit_drawbar_pull"] > r.outputs["drawbar_pull"]

@@ -1,0 +1,145 @@
+"""Tractor ballast and hitch for the largest drawbar pull the soil and stability allow (Eq. 3.7–3.19).
+
+A rear-drive tractor (``workbench.models.tractor_stability``) with a ballast mass at a chosen
+position, pulling at a chosen hitch height on a slope. The soil limits the traction of the
+rear wheels by Mohr–Coulomb, ``F ≤ A c + W'_r tan φ`` (Eq. 1.8); the tractor needs
+``F_R = W sin α + P`` (Eq. 3.9) and its rear load grows with the pull (Eq. 3.7), so the
+largest pull the soil carries solves one linear equation. Steering needs a front-axle load of
+at least a given share of the total (a constraint in the spec); the front reaching zero is
+the overturn limit of Eq. 3.7–3.8.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from workbench.models import backend as bk
+from workbench.models import tractor_stability as ts
+from workbench.problems.base import DomainCheck, Family, Output, Parameter, Problem
+
+GRAVITY = 9.80665
+
+
+def _tractor(values: Mapping[str, Any]) -> tuple[ts.Tractor, ts.Hitch, Any]:
+    """The ballasted tractor, its hitch and the slope (rad)."""
+    m, mb = values["tractor_mass"], values["ballast_mass"]
+    total = m + mb
+    tractor = ts.Tractor(weight=total * GRAVITY,
+                         x_g=(m * values["cog_ahead"] + mb * values["ballast_position"]) / total,
+                         z_g=(m * values["cog_height"] + mb * values["ballast_height"]) / total,
+                         wheelbase=values["wheelbase"])
+    return tractor, ts.Hitch(height=values["hitch_height"]), values["slope"]
+
+
+def soil_limited_pull(values: Mapping[str, Any]) -> Any:
+    """The pull ``P`` at which the traction needed equals the soil's Mohr–Coulomb maximum (N).
+
+    ``A c + W'_r(P) tan φ - (W sin α + P) = 0`` is linear in ``P`` (``W'_r`` is, Eq. 3.7), so
+    ``P = -f(0) / (f(1) - f(0))`` exactly.
+    """
+    tractor, hitch, slope = _tractor(values)
+    tan_phi = bk.tan(values["friction_angle"])
+
+    def surplus(pull: Any) -> Any:
+        _, rear = ts.axle_loads(tractor, hitch, pull, slope)
+        return (values["contact_area"] * values["cohesion"] + rear * tan_phi
+                - ts.traction_force(tractor, hitch, pull, slope))
+
+    f0 = surplus(0.0)
+    return -f0 / (surplus(1.0) - f0)
+
+
+class TractorBallast(Family):
+    name = "tractor_ballast"
+    description = ("Rear-drive tractor: ballast mass and position and hitch height for the largest "
+                   "drawbar pull the soil carries, with steerability and overturn limits")
+    equations = "Eq. 3.7–3.11, 3.16–3.19 (longitudinal stability), Eq. 1.8 (Mohr–Coulomb thrust)"
+    parameters = (
+        Parameter("tractor_mass", 2850.0, "kg", "tractor mass without ballast"),
+        Parameter("cog_ahead", 0.54, "m", "CoG distance ahead of the rear axle, x_G (Eq. 3.3)"),
+        Parameter("cog_height", 0.766, "m", "CoG height above the ground, r + y_a"),
+        Parameter("wheelbase", 1.88, "m", "wheelbase L"),
+        Parameter("slope", 0.0, "rad", "slope, positive uphill"),
+        Parameter("ballast_mass", 0.0, "kg", "ballast mass added"),
+        Parameter("ballast_position", 2.3, "m", "ballast distance ahead of the rear axle (front weights "
+                  "beyond the front axle at > L; wheel weights at 0)"),
+        Parameter("ballast_height", 0.6, "m", "ballast CoG height above the ground"),
+        Parameter("hitch_height", 0.45, "m", "drawbar hitch height above the ground, y'"),
+        Parameter("contact_area", 0.152, "m^2", "rear tyres' total contact area A"),
+        Parameter("cohesion", 2000.0, "Pa", "soil cohesion c"),
+        Parameter("friction_angle", 0.5585053606381855, "rad", "soil internal friction angle φ"),
+    )
+    outputs = (
+        Output("drawbar_pull", "N", "largest drawbar pull the soil carries (Mohr–Coulomb on the rear "
+               "wheels)"),
+        Output("front_load_ratio", "", "front-axle load / total weight normal to the ground, at that pull"),
+        Output("front_axle_load", "N", "front-axle load at that pull (Eq. 3.7)"),
+        Output("rear_axle_load", "N", "rear-axle load at that pull"),
+        Output("limit_drawbar_pull", "N", "pull at which the front axle lifts (overturn limit, Eq. 3.7)"),
+        Output("overturn_margin", "", "1 - drawbar_pull / limit_drawbar_pull (> 0: no overturn)"),
+        Output("required_traction_coefficient", "", "ψ' = F_R / W'_r at that pull (Eq. 3.11)"),
+        Output("total_mass", "kg", "tractor plus ballast"),
+    )
+
+    def model(self, values: Mapping[str, Any]) -> dict[str, Any]:
+        tractor, hitch, slope = _tractor(values)
+        pull = soil_limited_pull(values)
+        front, rear = ts.axle_loads(tractor, hitch, pull, slope)
+        limit = ts.limit_drawbar_pull(tractor, hitch, slope)
+        psi = ts.required_traction_coefficient(tractor, hitch, pull, slope)
+        return {"drawbar_pull": pull, "front_load_ratio": front / (front + rear),
+                "front_axle_load": front, "rear_axle_load": rear, "limit_drawbar_pull": limit,
+                "overturn_margin": 1.0 - pull / limit, "required_traction_coefficient": psi,
+                "total_mass": values["tractor_mass"] + values["ballast_mass"]}
+
+    def domain(self, values: Mapping[str, Any], n: int,
+               outputs: Mapping[str, np.ndarray]) -> tuple[np.ndarray, list[str | None]]:
+        check = DomainCheck(values, n)
+        check.positive("tractor_mass", "wheelbase", "hitch_height", "contact_area")
+        rear = np.asarray(outputs["rear_axle_load"], dtype=float)
+        check.require(rear > 0, rear, lambda i: f"rear axle unloaded ({rear[i]:.4g} N)")
+        return check.result()
+
+    def figures(self, problem: Problem, x_best: Mapping[str, float]) -> list[tuple[str, str]]:
+        from workbench.report.plots import lines_svg
+
+        v = {**problem.parameters, **x_best}
+        tractor, hitch, slope = _tractor(v)
+        best = soil_limited_pull(v)
+        share = next((c.lower for c in problem.constraints if c.name == "front_load_ratio"), None)
+        pulls = np.linspace(0.0, 1.2 * float(ts.limit_drawbar_pull(tractor, hitch, slope)), 200)
+        curves = {}
+        for deg in sorted({0.0, 5.0, 10.0, round(float(np.degrees(slope)), 2)}):
+            front, rear = ts.axle_loads(tractor, hitch, pulls, np.radians(deg))
+            curves[f"slope {deg:g}°"] = (pulls / 1e3, front / (front + rear))
+        if share is not None:
+            curves[f"steering limit {share:g}"] = (pulls / 1e3, np.full_like(pulls, share))
+        front, rear = ts.axle_loads(tractor, hitch, best, slope)
+        load = lines_svg(curves, xlabel="drawbar pull (kN)", ylabel="front-axle load / total",
+                         xscale="linear", yscale="linear",
+                         points={"optimum": ([best / 1e3], [float(front / (front + rear))])})
+        slopes = np.radians(np.linspace(-10.0, 25.0, 200))
+        boundary = {"overturn limit (front load 0)": (np.degrees(slopes),
+                                                      ts.limit_drawbar_pull(tractor, hitch, slopes) / 1e3),
+                    "soil-limited pull": (np.degrees(slopes),
+                                          soil_limited_pull({**v, "slope": slopes}) / 1e3)}
+        if share is not None:
+            boundary[f"steering limit (front share {share:g})"] = (
+                np.degrees(slopes), _pull_at_front_share(tractor, hitch, slopes, share) / 1e3)
+        bound = lines_svg(boundary, xlabel="slope (°)", ylabel="drawbar pull (kN)", xscale="linear",
+                          yscale="linear", points={"optimum": ([float(np.degrees(slope))], [best / 1e3])})
+        return [("Front-axle load share vs drawbar pull at the optimum's ballast and hitch, for several "
+                 "slopes; the optimum marked.", load),
+                ("Stability boundary over slope at the optimum's ballast and hitch: the pull that lifts "
+                 "the front, the pull that leaves the steering share, and the pull the soil carries.",
+                 bound)]
+
+
+def _pull_at_front_share(tractor: ts.Tractor, hitch: ts.Hitch, slope: Any, share: float) -> Any:
+    """The pull at which the front-axle share falls to ``share`` (front load linear in the pull)."""
+    f0, r0 = ts.axle_loads(tractor, hitch, 0.0, slope)
+    f1, _ = ts.axle_loads(tractor, hitch, 1.0, slope)
+    return (f0 - share * (f0 + r0)) / (f0 - f1)
