@@ -233,6 +233,14 @@ def write_readings(readings: Readings, path: str | Path) -> None:
 
 # ------------------------------------------------------------------------------------------- design
 
+def _wheel_weights(kind: np.ndarray) -> np.ndarray:
+    """Rows of ``stability.KINDS`` for an array of (valid) kinds, shape (n, 4)."""
+    names = np.array(list(KINDS))
+    order = np.argsort(names)
+    index = order[np.searchsorted(names[order], kind)]
+    return np.array(list(KINDS.values()))[index].reshape(-1, 4)
+
+
 @dataclass(frozen=True)
 class WeighingDesign:
     """Which readings are taken: kinds, attitudes and angles (degrees), one entry per reading."""
@@ -276,7 +284,7 @@ def synthesise_readings(truth: RigidVehicle, design: WeighingDesign, sd: Any, rn
     axis, angle = np.asarray(design.axis), np.radians(np.asarray(design.angle_deg, dtype=float))
     loads = truth.loads(axis, angle)
     wheels = np.stack([loads.front_left, loads.front_right, loads.rear_left, loads.rear_right], axis=-1)
-    weights = np.array([KINDS[k] for k in design.kind]).reshape(-1, 4)
+    weights = _wheel_weights(np.asarray(design.kind))
     exact = np.sum(weights * wheels, axis=-1)
     sd = np.broadcast_to(np.asarray(sd, dtype=float), exact.shape)
     value = exact + sd * rng.standard_normal(exact.shape)
@@ -291,17 +299,20 @@ class _Model:
     ``s = a0 + ax x_G + az z_G`` is the front axle's share, ``y' = y_G + cz z_G`` the lateral
     position of the CoG's vertical on the ground plane (``stability.loads``); ``p_f``, ``p_r``
     are half the number of front and rear wheels the reading sums and
-    ``q = ρ (c_FL - c_FR)/T_f + (1 - ρ)(c_RL - c_RR)/T_r``.
+    ``q = ρ (c_FL - c_FR)/T_f + (1 - ρ)(c_RL - c_RR)/T_r``. ``a`` is the matrix ``A`` of
+    ``v = A β``, ``β = (m, m x_G, m y_G, m z_G)``.
     """
 
     def __init__(self, readings: Readings, geometry: VehicleGeometry) -> None:
-        c = np.array([KINDS[k] for k in readings.kind]).reshape(-1, 4)
+        c = _wheel_weights(readings.kind)
         self.pf, self.pr = (c[:, 0] + c[:, 1]) / 2, (c[:, 2] + c[:, 3]) / 2
         rho = geometry.roll_share_front
         self.q = rho * (c[:, 0] - c[:, 1]) / geometry.track_front \
             + (1 - rho) * (c[:, 2] - c[:, 3]) / geometry.track_rear
-        self.a0, self.ax, self.az = front_share_coefficients(geometry, readings.axis, readings.angle)
+        a0, ax, az = front_share_coefficients(geometry, readings.axis, readings.angle)
         self.cz = lateral_shift_coefficient(readings.axis, readings.angle)
+        dp = self.pf - self.pr
+        self.a = GRAVITY * np.column_stack([self.pr + a0 * dp, ax * dp, self.q, az * dp + self.q * self.cz])
         self.value, self.sd = readings.value, readings.sd
         self.scale = np.array([1.0, geometry.wheelbase, (geometry.track_front + geometry.track_rear) / 2,
                                geometry.wheelbase])
@@ -310,25 +321,19 @@ class _Model:
         """Natural units of the unknowns: ``(|m|, L, T, L)``."""
         return np.concatenate([[abs(theta[0])], self.scale[1:]])
 
-    def design_matrix(self) -> np.ndarray:
-        """``A`` with ``v = A β``, ``β = (m, m x_G, m y_G, m z_G)``."""
-        dp = self.pf - self.pr
-        return GRAVITY * np.column_stack([self.pr + self.a0 * dp, self.ax * dp, self.q,
-                                          self.az * dp + self.q * self.cz])
-
     def predict(self, theta: np.ndarray) -> np.ndarray:
         m, x, y, z = theta
-        return self.design_matrix() @ np.array([m, m * x, m * y, m * z])
+        return self.a @ np.array([m, m * x, m * y, m * z])
 
     def jacobian(self, theta: np.ndarray) -> np.ndarray:
         """``∂v/∂θ = A ∂β/∂θ``."""
         m, x, y, z = theta
         d_beta = np.array([[1.0, 0, 0, 0], [x, m, 0, 0], [y, 0, m, 0], [z, 0, 0, m]])
-        return self.design_matrix() @ d_beta
+        return self.a @ d_beta
 
     def initial_guess(self) -> np.ndarray:
         """The min-norm linear WLS in ``β`` mapped to ``θ`` (a centred CoG if its mass is not positive)."""
-        a = self.design_matrix() / self.sd[:, None] * np.concatenate([[1.0], self.scale[1:]])
+        a = self.a / self.sd[:, None] * np.concatenate([[1.0], self.scale[1:]])
         beta = np.linalg.lstsq(a, self.value / self.sd, rcond=None)[0]
         if not beta[0] > 0:
             m0 = float(np.sum(self.value) / np.sum(a[:, 0] * self.sd))
@@ -387,7 +392,7 @@ def linear_wls(readings: Readings, geometry: VehicleGeometry, solver: str = "cla
     model = _Model(readings, geometry)
     m0 = model.initial_guess()[0]
     scale = m0 * model.scale
-    a = model.design_matrix() / readings.sd[:, None] * scale
+    a = model.a / readings.sd[:, None] * scale
     b = readings.value / readings.sd
     if np.linalg.matrix_rank(a) < 4:
         raise UnidentifiableDesign(f"{readings.source}: the linear readings cannot determine all four "
