@@ -15,6 +15,7 @@ GEOMETRY = VehicleGeometry(wheelbase=2.4, track_front=1.6, track_rear=1.8, radiu
 TRUTH = RigidVehicle(GEOMETRY, 4500.0, 0.95, 0.04, 1.05)
 DESIGN = cog.WeighingDesign.standard(pitch_deg=25.0, roll_deg=15.0)
 SD = 60.0
+LEVEL = ("front_axle", "rear_axle", "left", "right")
 
 
 def _exact(vehicle: RigidVehicle, design: cog.WeighingDesign) -> np.ndarray:
@@ -35,6 +36,16 @@ def test_noise_free_readings_return_the_truth_with_zero_residuals():
     np.testing.assert_allclose(estimate.values, _truth(TRUTH), rtol=1e-10)
     assert np.abs(estimate.residuals).max() < 1e-7
     assert estimate.identifiability.ok
+
+
+def test_a_sideways_tilt_alone_gives_the_height():
+    design = cog.WeighingDesign(LEVEL + ("left", "right"), ("level",) * 4 + ("roll_left_up",) * 2,
+                                (0.0,) * 4 + (15.0,) * 2)
+    readings = cog.Readings.from_arrays(design.kind, design.axis, design.angle_deg, _exact(TRUTH, design), SD)
+    estimate = cog.estimate_cog(readings, GEOMETRY)
+    np.testing.assert_allclose(estimate.values, _truth(TRUTH), rtol=1e-10)
+    with pytest.raises(ValueError, match="level = 95"):
+        cog.estimate_cog(readings, GEOMETRY, level=95)
 
 
 def test_exactly_determined_design_reproduces_the_book_closed_forms():
@@ -163,8 +174,6 @@ def test_ballast_is_weighed_with_the_vehicle():
 def _design(kinds, axes, angles):
     return cog.WeighingDesign(tuple(kinds), tuple(axes), tuple(angles))
 
-
-LEVEL = ("front_axle", "rear_axle", "left", "right")
 
 
 def test_no_tilted_reading_is_refused_naming_z():

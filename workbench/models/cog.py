@@ -612,6 +612,8 @@ def estimate_cog(readings: Readings, geometry: VehicleGeometry, level: float = 0
 
     Raises
     ------
+    ValueError
+        If ``level`` is not in (0, 1).
     UnidentifiableDesign
         If the design is rank deficient (e.g. no tilted reading: z_G; fewer than 4 readings).
 
@@ -620,6 +622,8 @@ def estimate_cog(readings: Readings, geometry: VehicleGeometry, level: float = 0
     PoorlyIdentified
         If the condition number exceeds ``threshold`` (e.g. a tilt angle of a degree or two).
     """
+    if not 0.0 < level < 1.0:
+        raise ValueError(f"estimate_cog: level = {level} must be in (0, 1)")
     model = _Model(readings, geometry)
     theta0 = model.initial_guess()
     check = _identifiability(model, readings, theta0, SINGULAR)
