@@ -332,12 +332,14 @@ class _Model:
         return self.a @ d_beta
 
     def initial_guess(self) -> np.ndarray:
-        """The min-norm linear WLS in ``β`` mapped to ``θ`` (a centred CoG if its mass is not positive)."""
+        """The min-norm linear WLS in ``β`` mapped to ``θ``; if its mass is not positive, a CoG midway
+        between the axles with the mass that fits the readings' sum."""
         a = self.a / self.sd[:, None] * np.concatenate([[1.0], self.scale[1:]])
         beta = np.linalg.lstsq(a, self.value / self.sd, rcond=None)[0]
         if not beta[0] > 0:
-            m0 = float(np.sum(self.value) / np.sum(a[:, 0] * self.sd))
-            return np.array([abs(m0) or 1.0, self.scale[1] / 2, 0.0, 0.0])
+            centred = np.array([1.0, self.scale[1] / 2, 0.0, 0.0])
+            m0 = float(np.sum(self.value) / np.sum(self.a @ centred))
+            return centred * np.array([m0 if m0 > 0 else 1.0, 1.0, 1.0, 1.0])
         return np.concatenate([[beta[0]], beta[1:] / beta[0] * self.scale[1:]])
 
 
@@ -364,7 +366,7 @@ class LinearFit:
 
 
 def linear_wls(readings: Readings, geometry: VehicleGeometry, solver: str = "clarabel") -> LinearFit:
-    """Weighted least squares for the moments ``β`` (readings linear in ``β`` only).
+    """Weighted least squares for the moments ``β = (m, m x_G, m y_G, m z_G)``.
 
     Minimises ``Σ ((v_i - A_i β)/σ_i)²`` — with CVXPY (``"clarabel"``, ``"osqp"``) or by
     the normal equations (``"normal"``, solved by an orthogonal factorisation). Unknowns
@@ -395,7 +397,7 @@ def linear_wls(readings: Readings, geometry: VehicleGeometry, solver: str = "cla
     a = model.a / readings.sd[:, None] * scale
     b = readings.value / readings.sd
     if np.linalg.matrix_rank(a) < 4:
-        raise UnidentifiableDesign(f"{readings.source}: the linear readings cannot determine all four "
+        raise UnidentifiableDesign(f"{readings.source}: the readings cannot determine all four "
                                    f"moments (rank {np.linalg.matrix_rank(a)} < 4)")
     if solver == "normal":
         q, r = np.linalg.qr(a)
