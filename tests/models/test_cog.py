@@ -201,6 +201,15 @@ def test_too_few_readings_are_refused():
         cog.estimate_cog(readings, GEOMETRY)
 
 
+def test_front_axle_readings_alone_cannot_separate_mass_position_and_height():
+    design = _design(("front_axle", "front_axle", "front_left", "front_right"), ("level",) * 4, (0.0,) * 4)
+    readings = cog.synthesise_readings(TRUTH, design, SD, np.random.default_rng(0))
+    with pytest.raises(cog.UnidentifiableDesign) as error:
+        cog.estimate_cog(readings, GEOMETRY)
+    named = str(error.value).split(" not identifiable")[0].split(": ")[1].split(", ")
+    assert set(named) == {"mass", "x_G", "z_G"}
+
+
 def _tilt_design(tilt_deg: float) -> cog.WeighingDesign:
     return _design(LEVEL + ("front_axle", "rear_axle"), ("level",) * 4 + ("pitch_front_up",) * 2,
                    (0.0,) * 4 + (tilt_deg,) * 2)

@@ -436,7 +436,9 @@ class Identifiability:
         ``inf`` with fewer readings than unknowns.
     threshold : float
     weakest : dict
-        The worst-determined combination of unknowns (components of the last right singular vector).
+        The worst-determined combination of unknowns (components of the last right singular vector);
+        the message names every unknown with a part ≥ 0.3 in the subspace of singular values below
+        ``σ_max / threshold``.
     ok : bool
         ``condition_number <= threshold``.
     message : str
@@ -454,8 +456,9 @@ def _identifiability(model: _Model, readings: Readings, theta: np.ndarray,
                      threshold: float) -> Identifiability:
     natural = model.natural(theta)
     jw = model.jacobian(theta) / readings.sd[:, None] * natural
+    jw = np.vstack([jw, np.zeros((max(0, 4 - len(jw)), 4))])    # fewer readings than unknowns: null rows
     _, sv, vt = np.linalg.svd(jw, full_matrices=False)
-    kappa = float(sv[0] / sv[-1]) if len(sv) == 4 and sv[-1] > 0 else np.inf
+    kappa = float(sv[0] / sv[-1]) if sv[-1] > 0 else np.inf
     weak = vt[-1] * np.sign(vt[-1][np.argmax(np.abs(vt[-1]))])
     weakest = dict(zip(UNKNOWNS, weak.tolist()))
     ok = kappa <= threshold
@@ -463,7 +466,9 @@ def _identifiability(model: _Model, readings: Readings, theta: np.ndarray,
         message = (f"{readings.source}: all unknowns identifiable "
                    f"(condition number {kappa:.3g} <= {threshold:g})")
         return Identifiability(kappa, threshold, weakest, ok, message)
-    names = [n for n, w in sorted(weakest.items(), key=lambda kv: -abs(kv[1])) if abs(w) >= 0.3]
+    # unknowns with a sizeable part in the weak subspace (singular values below σ_max / threshold)
+    share = np.linalg.norm(vt[sv * threshold < sv[0]], axis=0)
+    names = [UNKNOWNS[j] for j in np.argsort(-share) if share[j] >= 0.3]
     tilted = readings.axis != "level"
     lateral = model.q != 0
     hints = []
