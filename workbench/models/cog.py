@@ -343,6 +343,17 @@ class _Model:
         return np.concatenate([[beta[0]], beta[1:] / beta[0] * self.scale[1:]])
 
 
+def design_matrix(readings: Readings, geometry: VehicleGeometry) -> np.ndarray:
+    """``A`` of ``v = A β``, ``β = (m, m x_G, m y_G, m z_G)``: every reading is linear in the moments.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(n_readings, 4)``, N per (kg, kg m, kg m, kg m).
+    """
+    return _Model(readings, geometry).a
+
+
 # -------------------------------------------------------------------------------- linear WLS (convex)
 
 @dataclass(frozen=True)

@@ -129,7 +129,7 @@ def lines_svg(curves: Mapping[str, tuple[np.ndarray, np.ndarray]], *, xlabel: st
     colors
         Label to colour; the colour cycle for labels it does not name.
     points
-        Label to marked points ``(x, y)`` (e.g. the optimum), drawn as black markers.
+        Label to marked points ``(x, y)`` (e.g. the optimum), black markers of a different shape each.
 
     Returns
     -------
@@ -141,8 +141,8 @@ def lines_svg(curves: Mapping[str, tuple[np.ndarray, np.ndarray]], *, xlabel: st
     for label, (x, y) in curves.items():
         xs, ys = _subsample(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
         ax.plot(xs, ys, label=label, linewidth=1.4, color=cmap[label])
-    for label, (x, y) in (points or {}).items():
-        ax.plot(x, y, "o", color="black", markersize=6, label=label, zorder=5)
+    for (label, (x, y)), marker in zip((points or {}).items(), "osD^v"):
+        ax.plot(x, y, marker, color="black", markersize=6, label=label, zorder=5, linestyle="none")
     ax.set_xscale(xscale)
     ax.set_yscale(yscale)
     ax.set_xlabel(xlabel)
