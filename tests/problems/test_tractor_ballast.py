@@ -68,3 +68,15 @@ def test_ballast_report_draws_the_stability_boundary(tmp_path):
     limit = ts.limit_drawbar_pull(tractor, ts.Hitch(v["hitch_height"]), v["slope"])
     assert r.outputs["limit_drawbar_pull"] == pytest.approx(limit, rel=1e-12)
     assert r.outputs["limit_drawbar_pull"] > r.outputs["drawbar_pull"]
+
+
+def test_ch6_problem_3b_through_the_cli(tmp_path, cli):
+    """The book's answer: 224 kg on the hitch keeps 4 kN on the front axle on a 10° climb, ψ' = 0.20."""
+    import json
+
+    proc = cli("run", "ch6_problem3", "--solver", "ipopt", "--out", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    r = json.loads((tmp_path / "result.json").read_text())
+    assert round(r["x"]["implement_mass"]) == 224
+    assert r["outputs"]["static_front_axle_load"] == pytest.approx(4000.0, rel=1e-8)
+    assert round(r["outputs"]["static_traction_coefficient"], 2) == 0.20

@@ -31,7 +31,9 @@ def _tractor(values: Mapping[str, Any]) -> tuple[ts.Tractor, ts.Hitch, Any]:
                          x_g=(m * values["cog_ahead"] + mb * values["ballast_position"]) / total,
                          z_g=(m * values["cog_height"] + mb * values["ballast_height"]) / total,
                          wheelbase=values["wheelbase"])
-    return tractor, ts.Hitch(height=values["hitch_height"]), values["slope"]
+    hitch = ts.Hitch(height=values["hitch_height"], implement_weight=values["implement_mass"] * GRAVITY,
+                     implement_behind=values["implement_behind"], implement_height=values["implement_height"])
+    return tractor, hitch, values["slope"]
 
 
 def soil_limited_pull(values: Mapping[str, Any]) -> Any:
@@ -68,6 +70,10 @@ class TractorBallast(Family):
                   "beyond the front axle at > L; wheel weights at 0)"),
         Parameter("ballast_height", 0.6, "m", "ballast CoG height above the ground"),
         Parameter("hitch_height", 0.45, "m", "drawbar hitch height above the ground, y'"),
+        Parameter("implement_mass", 0.0, "kg", "mass carried on the hitch (a mounted implement, or a "
+                  "trailer's hitch load as in Ch. 6 problem 3)"),
+        Parameter("implement_behind", 1.5, "m", "implement CoG distance behind the rear axle"),
+        Parameter("implement_height", 1.0, "m", "implement CoG height above the ground"),
         Parameter("contact_area", 0.152, "m^2", "rear tyres' total contact area A"),
         Parameter("cohesion", 2000.0, "Pa", "soil cohesion c"),
         Parameter("friction_angle", 0.5585053606381855, "rad", "soil internal friction angle φ"),
@@ -82,6 +88,10 @@ class TractorBallast(Family):
         Output("overturn_margin", "", "1 - drawbar_pull / limit_drawbar_pull (> 0: no overturn)"),
         Output("required_traction_coefficient", "", "ψ' = F_R / W'_r at that pull (Eq. 3.11)"),
         Output("total_mass", "kg", "tractor plus ballast"),
+        Output("hitch_load", "N", "weight carried on the hitch, implement_mass × g"),
+        Output("static_front_axle_load", "N", "front-axle load without drawbar pull (Eq. 3.7, P = 0)"),
+        Output("static_traction_coefficient", "", "ψ' = F_R / W'_r without drawbar pull: what the slope "
+               "alone asks of the rear wheels (Eq. 3.11)"),
     )
 
     def model(self, values: Mapping[str, Any]) -> dict[str, Any]:
@@ -93,7 +103,10 @@ class TractorBallast(Family):
         return {"drawbar_pull": pull, "front_load_ratio": front / (front + rear),
                 "front_axle_load": front, "rear_axle_load": rear, "limit_drawbar_pull": limit,
                 "overturn_margin": 1.0 - pull / limit, "required_traction_coefficient": psi,
-                "total_mass": values["tractor_mass"] + values["ballast_mass"]}
+                "total_mass": values["tractor_mass"] + values["ballast_mass"],
+                "hitch_load": hitch.implement_weight,
+                "static_front_axle_load": ts.axle_loads(tractor, hitch, 0.0, slope)[0],
+                "static_traction_coefficient": ts.required_traction_coefficient(tractor, hitch, 0.0, slope)}
 
     def domain(self, values: Mapping[str, Any], n: int,
                outputs: Mapping[str, np.ndarray]) -> tuple[np.ndarray, list[str | None]]:
