@@ -22,7 +22,8 @@ def small(algorithm: str, budget: int = 400) -> SolverPreset:
 
 
 def test_every_registered_algorithm_is_covered_here():
-    assert set(ALGORITHMS) - DESIGNS == set(SMALL)  # designs are tested in tests/problems
+    # designs and the CoG estimator serve one family each and are tested in tests/problems
+    assert set(ALGORITHMS) - DESIGNS - {"cog.wls"} == set(SMALL)
     assert {name for name, (_, _, multi) in ALGORITHMS.items() if multi} == {
         "pymoo.nsga2", "casadi.ipopt"}
 
