@@ -28,13 +28,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import cvxpy as cp
 import numpy as np
 from scipy import optimize, stats
 
 from workbench.models.stability import (
     AXES,
     KINDS,
+    UNKNOWNS,
     RigidVehicle,
     VehicleGeometry,
     front_share_coefficients,
@@ -44,7 +44,6 @@ from workbench.models.vehicle import GRAVITY
 
 COLUMNS = ("kind", "axis", "angle_deg", "value_N", "sd_N")
 """Required CSV columns, in any order; further columns are kept only to tell repeated rows apart."""
-UNKNOWNS = ("mass", "x_G", "y_G", "z_G")
 CONDITION_THRESHOLD = 100.0
 """Largest acceptable condition number of the weighted Jacobian in natural units (see ``docs/cog.md``)."""
 SINGULAR = 1.0 / np.sqrt(np.finfo(float).eps)
@@ -414,6 +413,8 @@ def linear_wls(readings: Readings, geometry: VehicleGeometry, solver: str = "cla
         q, r = np.linalg.qr(a)
         u = np.linalg.solve(r, q.T @ b)
     else:
+        import cvxpy as cp  # imported here: loading CVXPY costs a second at start-up
+
         var = cp.Variable(4)
         problem = cp.Problem(cp.Minimize(cp.sum_squares(a @ var - b)))
         options = {"eps_abs": 1e-10, "eps_rel": 1e-10, "max_iter": 100000, "polishing": True} \

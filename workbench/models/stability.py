@@ -30,6 +30,8 @@ import numpy as np
 
 from workbench.models.vehicle import GRAVITY
 
+#: The unknowns of a rigid vehicle's mass distribution, in the order estimators use them.
+UNKNOWNS = ("mass", "x_G", "y_G", "z_G")
 AXES = ("level", "pitch_front_up", "pitch_rear_up", "roll_left_up", "roll_right_up")
 """Attitudes: level; front axle lifted; rear axle lifted; left side lifted; right side lifted."""
 

@@ -27,26 +27,32 @@ from dataclasses import dataclass
 from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
-import control
 import numpy as np
 
-from workbench.control import loop
-from workbench.control.interconnect import ROAD_WEIGHT, suspension_plant
-from workbench.control.plant import QuarterCarParams
-from workbench.control.weights import parse_transfer_function, parse_weight
 from workbench.models import backend as bk
 from workbench.problems.base import DomainCheck, Family, Output, Parameter, Problem
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # python-control is imported when a model runs, not when the CLI starts
+    import control
+
     from workbench.control.fixed_structure import FixedStructure, SpectralAbscissa
+    from workbench.control.plant import QuarterCarParams
 
 GRAVITY = 9.80665
-CARS = {"reference": QuarterCarParams.reference, "book": QuarterCarParams.book}
+CARS = ("reference", "book")  # QuarterCarParams.reference(), .book()
 PLANT_OUTPUTS = ("xb", "sd", "ab", "tyre_deflection", "fs")
 UNCERTAINTY_BLOCKS = {"actuator": 1}  # name -> size of the complex full block it is
 
 
+def _car(name: str) -> QuarterCarParams:
+    from workbench.control.plant import QuarterCarParams
+
+    return getattr(QuarterCarParams, name)()
+
+
 def _measurements(text: Any) -> str:
+    from workbench.control import loop
+
     names = [n.strip() for n in str(text).split(",") if n.strip()]
     for n in names:
         if n not in PLANT_OUTPUTS:
@@ -92,7 +98,12 @@ def _abscissa_function(k: int) -> SpectralAbscissa:
 
 
 def _weight(name: str):
-    return lambda text: parse_weight(text, name)
+    def parse(text: Any) -> str:
+        from workbench.control.weights import parse_weight
+
+        return parse_weight(text, name)
+
+    return parse
 
 
 @dataclass(frozen=True)
@@ -110,6 +121,9 @@ class ControlSetup:
 
     def plant(self, beta: float | None = None) -> control.StateSpace:
         """The weighted generalised plant for blend ``beta`` (the spec's by default)."""
+        from workbench.control.interconnect import ROAD_WEIGHT, suspension_plant
+        from workbench.control.weights import parse_transfer_function
+
         return suspension_plant(self.beta if beta is None else beta, self.car,
                                 w_act=parse_transfer_function(self.actuator_weight),
                                 target_sd=parse_transfer_function(self.handling_target),
@@ -196,7 +210,7 @@ class ActiveSuspension(Family):
     # ------------------------------------------------------------ set-up
     def setup(self, problem: Problem) -> ControlSetup:
         v = problem.parameters
-        return ControlSetup(car=CARS[str(v["car"])](), road_class=str(v["road_class"]),
+        return ControlSetup(car=_car(str(v["car"])), road_class=str(v["road_class"]),
                             speed=float(v["speed"]), beta=float(v["beta"]),
                             actuator_weight=str(v["actuator_weight"]),
                             handling_target=str(v["handling_target"]),
@@ -235,7 +249,7 @@ class ActiveSuspension(Family):
         rad/s), NumPy ``(n, g)`` or CasADi."""
         import casadi as ca
 
-        force_unit = CARS[str(values["car"])]().force_unit
+        force_unit = _car(str(values["car"])).force_unit
         cols = []
         for name in structure.names:  # "sd.kp", "ab.k", "ab.z", ...
             channel, gain = name.split(".")
@@ -248,7 +262,7 @@ class ActiveSuspension(Family):
     def model(self, values: Mapping[str, Any]) -> dict[str, Any]:
         from workbench.control import stochastic
 
-        car = CARS[str(values["car"])]()
+        car = _car(str(values["car"]))
         structure = self.structure(values)
         gains = self._gains(values, structure)
         plant = stochastic.road_plant(car)
@@ -290,6 +304,8 @@ class ActiveSuspension(Family):
         constraints from these metrics, and is ``infeasible`` when its loop is
         unstable or a constraint is violated.
         """
+        from workbench.control import loop
+
         if result.status == "failed":
             return result
         if not result.controller and result.x:
@@ -308,7 +324,7 @@ class ActiveSuspension(Family):
     # ------------------------------------------------------------ report
     def design_section(self, problem: Problem, results: Any) -> dict[str, Any] | None:
         """The designs side by side: metrics table, Bode magnitudes, bump responses, μ over frequency."""
-        from workbench.control import response
+        from workbench.control import loop, response
         from workbench.report.plots import lines_svg
 
         best = _best_per_solver(problem, results)
@@ -430,10 +446,13 @@ def design_metrics(setup: ControlSetup, controller: control.LTI) -> tuple[dict[s
     Returns the outputs and what the report draws from them: the robust-performance
     μ upper bound over frequency (``{"mu": {"omega", "rp_upper", "rs_upper"}}``).
     """
-    from workbench.control import lqg, response, robust, stochastic
+    import control
+
+    from workbench.control import loop, lqg, response, robust, stochastic
     from workbench.control.hinf import lower_lft
     from workbench.control.norms import hinf_norm
     from workbench.control.uncertainty import uncertain_suspension_plant
+    from workbench.control.weights import parse_transfer_function
 
     cl = loop.closed_loop(controller, setup.car)
     abscissa = float(np.max(np.linalg.eigvals(np.asarray(cl.A, dtype=float)).real))

@@ -14,26 +14,30 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from functools import lru_cache
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from workbench.models import backend as bk
-from workbench.models import cog
-from workbench.models.stability import VehicleGeometry
+from workbench.models.stability import UNKNOWNS, VehicleGeometry
 from workbench.problems.base import Family, Output, Parameter, Problem
 
-UNKNOWNS = cog.UNKNOWNS  # ("mass", "x_G", "y_G", "z_G")
+if TYPE_CHECKING:  # SciPy's statistics load when a CoG is estimated, not when the CLI starts
+    from workbench.models import cog
 
 
 def _readings_file(text: Any) -> str:
     """Check the readings CSV (every row) at load time; the path is kept."""
+    from workbench.models import cog
+
     cog.read_readings(str(text))
     return str(text)
 
 
 @lru_cache(maxsize=16)
 def _readings(path: str, mtime: float) -> cog.Readings:
+    from workbench.models import cog
+
     return cog.read_readings(path)
 
 
@@ -79,6 +83,8 @@ class CogIdentification(Family):
     )
 
     def model(self, values: Mapping[str, Any]) -> dict[str, Any]:
+        from workbench.models import cog
+
         r = readings(values)
         a = cog.design_matrix(r, geometry(values))
         m, x, y, z = (values[k] for k in UNKNOWNS)
@@ -99,6 +105,8 @@ class CogIdentification(Family):
 
     def estimate(self, problem: Problem) -> cog.CogEstimate:
         """The weighted least-squares estimate with its covariance (raises ValueError if unidentifiable)."""
+        from workbench.models import cog
+
         v = problem.parameters
         return cog.estimate_cog(readings(v), geometry(v), level=float(v["confidence"]))
 

@@ -9,16 +9,17 @@ deterministic, so a study runs each once (the first seed).
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import control
 import numpy as np
 
 from workbench import __version__
-from workbench.control import loop
 from workbench.problems.base import Problem
 from workbench.result import Result
 from workbench.solvers.base import Option, SolverPreset, register, resolve_options
+
+if TYPE_CHECKING:  # python-control is imported when a design runs, not when the CLI starts
+    import control
 
 __all__ = ["design_result"]
 
@@ -34,6 +35,8 @@ def design_result(problem: Problem, preset: SolverPreset, seed: int, controller:
                   n_evaluations: int, history: list[list[float]], certificate: dict[str, Any],
                   message: str = "", outputs: dict[str, float] | None = None) -> Result:
     """A Result carrying ``controller`` (None for a design that is not LTI, e.g. MPC, with ``outputs``)."""
+    from workbench.control import loop
+
     return Result(problem=problem.name, spec_sha256=problem.spec_sha256, solver=preset.name,
                   preset_sha256=preset.sha256, seed=int(seed), status="feasible",
                   n_evaluations=int(n_evaluations), history=[[float(a), float(b)] for a, b in history],
@@ -46,6 +49,10 @@ def design_result(problem: Problem, preset: SolverPreset, seed: int, controller:
 @register("passive", "The passive suspension (no actuator force): the baseline every design is judged "
           "against", design=True)
 def run_passive(problem: Problem, preset: SolverPreset, seed: int) -> Result:
+    import control
+
+    from workbench.control import loop
+
     _setup(problem, "passive")
     zero = control.ss([], [], [], np.zeros((1, len(loop.MEASUREMENTS))))
     return design_result(problem, preset, seed, zero, n_evaluations=0, history=[],
@@ -63,6 +70,7 @@ HINF_OPTIONS = {
 
 
 def _hinf(problem: Problem, options: dict[str, Any]):
+    from workbench.control import loop
     from workbench.control.hinf import hinf_synthesis
 
     setup = _setup(problem, "hinf")

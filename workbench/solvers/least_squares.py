@@ -12,17 +12,21 @@ the comparison report shows them against this estimate.
 from __future__ import annotations
 
 import warnings
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from workbench.models import cog
 from workbench.problems.base import Problem
 from workbench.result import Result
 from workbench.solvers.base import SolverPreset, make_result, register
 
+if TYPE_CHECKING:  # SciPy's statistics load when a CoG is estimated, not when the CLI starts
+    from workbench.models import cog
+
 
 def _estimate(problem: Problem) -> tuple[cog.CogEstimate, list[str]]:
+    from workbench.models import cog
+
     if not hasattr(problem.family, "estimate"):
         raise ValueError(f"cog.wls estimates a CoG; family {problem.family.name!r} is not an estimation "
                          "problem (use it with cog_identification)")
@@ -44,6 +48,8 @@ def check_identifiable(problem: Problem, options: dict[str, Any]) -> None:
 @register("cog.wls", "Weighted least squares (linear WLS in the moments, then Levenberg–Marquardt) with "
           "standard errors, confidence ellipsoid and identifiability check", precheck=check_identifiable)
 def run_wls(problem: Problem, preset: SolverPreset, seed: int) -> Result:
+    from workbench.models import cog
+
     est, notes = _estimate(problem)
     theta = dict(zip(cog.UNKNOWNS, est.values.tolist()))
     x = np.array([theta[v.name] for v in problem.variables])
