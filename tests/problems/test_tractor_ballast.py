@@ -80,3 +80,18 @@ def test_ch6_problem_3b_through_the_cli(tmp_path, cli):
     assert round(r["x"]["implement_mass"]) == 224
     assert r["outputs"]["static_front_axle_load"] == pytest.approx(4000.0, rel=1e-8)
     assert round(r["outputs"]["static_traction_coefficient"], 2) == 0.20
+
+
+def test_the_optimum_pull_has_a_closed_form_on_the_steering_limit():
+    """With 20 % of the weight on the front axle the rear carries 80 % of W cos α whatever the ballast
+    position and hitch height, so the best pull is A c + 0.8 W cos α tan φ − W sin α at full ballast:
+    a ridge of optima, which every solver reaches."""
+    problem = load_spec(SPEC).build()
+    v = problem.parameters
+    w = (v["tractor_mass"] + 800.0) * GRAVITY
+    a = v["slope"]
+    rear = 0.8 * w * np.cos(a)
+    closed = v["contact_area"] * v["cohesion"] + rear * np.tan(v["friction_angle"]) - w * np.sin(a)
+    for solver in ("ipopt", "pso"):
+        r = solve(problem, load_preset(solver).with_budget(2000), 1)
+        assert r.objectives["drawbar_pull"] == pytest.approx(closed, rel=1e-4 if solver == "pso" else 1e-7)
