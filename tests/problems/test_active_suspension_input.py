@@ -25,6 +25,7 @@ CASES = [
      ["objectives.hinf_norm", "computed once per finished design", "allowed: accel_rms"]),
     ("tuning solver without variables", 'solvers = ["ga", "passive"]',
      ["study.solvers[0]", "'ga' (pymoo.ga) tunes decision variables and this spec has none"]),
+    ("blend outside [0, 1]", "beta = 1.5", ["parameters: beta = 1.5 must lie in [0, 1]"]),
 ]
 
 
@@ -33,8 +34,9 @@ def _spec(edit: str | None) -> str:
         return SPEC.replace("[objectives.hinf_norm]", '[variables.kd_sd]\nlower = "0 N*s/m"\n'
                             'upper = "5 kN*s/m"\n\n[objectives.hinf_norm]')
     key = edit.split(" = ")[0]
-    if key == "solvers":
-        return SPEC.replace(SPEC[SPEC.index("solvers = "):].splitlines()[0], edit)
+    existing = [line for line in SPEC.splitlines() if line.startswith(f"{key} = ")]
+    if existing:  # the spec sets it already: change that line
+        return SPEC.replace(existing[0], edit, 1)
     return SPEC.replace("[parameters]\n", f"[parameters]\n{edit}\n", 1)
 
 

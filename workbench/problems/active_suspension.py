@@ -219,6 +219,9 @@ class ActiveSuspension(Family):
 
     # ----------------------------------------------------- per candidate
     def validate(self, parameters: Mapping[str, Any], variables: Sequence[str]) -> None:
+        beta = parameters.get("beta", 0.5)
+        if not 0.0 <= float(beta) <= 1.0:
+            raise ValueError(f"beta = {beta:g} must lie in [0, 1] (0.01 comfort … 0.99 handling)")
         self.structure({**parameters, **{v: np.zeros(1) for v in variables}})
 
     @staticmethod
