@@ -11,6 +11,7 @@ from workbench.control.hinf import lower_lft
 from workbench.control.interconnect import suspension_plant
 from workbench.control.loop import controller_from_record
 from workbench.control.norms import hinf_norm
+from workbench.result import Result
 from workbench.solvers import solve
 from workbench.solvers.base import SolverPreset
 from workbench.spec import load_preset, load_spec
@@ -85,9 +86,9 @@ def test_tuned_gains_per_candidate_equal_the_design_metrics():
     problem = load_spec(REPO / "problems" / "active_suspension_pid.toml").build()
     x = np.array([12000.0, -1000.0, 150.0, -90.0])
     ev = problem.evaluate(x[None, :])
-    r = solve(problem, SolverPreset("pt", "casadi.ipopt", budget=1, options={"starts": 1}), 0)
-    res = problem.family.finish(problem, type(r)(**{**r.to_dict(), "x": problem.as_dict(x),
-                                                     "outputs": {}, "controller": {}}))
+    run = Result(problem=problem.name, spec_sha256=problem.spec_sha256, solver="by hand", preset_sha256="",
+                 seed=0, status="feasible", x=problem.as_dict(x))
+    res = problem.family.finish(problem, run)  # builds the controller from x, measures it as a design
     for key in ("accel_rms", "accel_wk_rms", "travel_rms", "tyre_load_rms", "force_rms"):
         assert res.outputs[key] == pytest.approx(float(ev.outputs[key][0]), rel=1e-9)
     assert res.outputs["spectral_abscissa"] == pytest.approx(float(ev.outputs["spectral_abscissa"][0]),

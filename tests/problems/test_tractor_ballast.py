@@ -8,7 +8,6 @@ import pytest
 from scipy.optimize import brentq
 
 from tests.conftest import REPO
-from workbench.models import tractor_stability as ts
 from workbench.problems.tractor_ballast import GRAVITY, soil_limited_pull
 from workbench.report import render_run
 from workbench.solvers import solve
@@ -62,11 +61,11 @@ def test_ballast_report_draws_the_stability_boundary(tmp_path):
     page = render_run(problem, r, tmp_path, load_preset("ipopt")).read_text()
     assert page.count("<svg") >= 3 and "Stability boundary over slope" in page
     v = {**problem.parameters, **r.x}
-    m = v["tractor_mass"] + v["ballast_mass"]
-    x_g = (v["tractor_mass"] * 0.54 + v["ballast_mass"] * v["ballast_position"]) / m
-    tractor = ts.Tractor(m * GRAVITY, x_g, (v["tractor_mass"] * 0.766 + v["ballast_mass"] * 0.6) / m, 1.88)
-    limit = ts.limit_drawbar_pull(tractor, ts.Hitch(v["hitch_height"]), v["slope"])
-    assert r.outputs["limit_drawbar_pull"] == pytest.approx(limit, rel=1e-12)
+    # front load zero, moments about the rear contact written out (Eq. 3.7): P h = Σ m g (x cos α − z sin α)
+    c, s = np.cos(v["slope"]), np.sin(v["slope"])
+    moment = GRAVITY * (v["tractor_mass"] * (0.54 * c - 0.766 * s)
+                        + v["ballast_mass"] * (v["ballast_position"] * c - 0.6 * s))
+    assert r.outputs["limit_drawbar_pull"] == pytest.approx(moment / v["hitch_height"], rel=1e-12)
     assert r.outputs["limit_drawbar_pull"] > r.outputs["drawbar_pull"]
 
 

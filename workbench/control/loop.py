@@ -19,6 +19,7 @@ from __future__ import annotations
 import control
 import numpy as np
 
+from workbench.control.hinf import lower_lft
 from workbench.control.interconnect import actuator_nominal
 from workbench.control.plant import QuarterCarParams, quarter_car
 
@@ -93,34 +94,17 @@ def closed_loop(
     Raises
     ------
     ValueError
-        If the controller does not have 2 inputs and 1 output, or the loop is
-        not well posed (``1 - D_K D_yu`` singular).
+        If the controller does not have 2 inputs and 1 output.
     """
     g = actuated_quarter_car(params, act)
     if controller is None:
         return control.ss(g.A, g.B[:, :1], g.C, g.D[:, :1], inputs=["r"], outputs=list(LOOP_OUTPUTS),
                           name="passive")
-    k = control.ss(controller)
-    if (k.ninputs, k.noutputs) != (len(MEASUREMENTS), 1):
-        raise ValueError(f"controller must have {len(MEASUREMENTS)} inputs (sd, ab) and 1 output (u), "
-                         f"got {k.ninputs} inputs and {k.noutputs} outputs")
     meas = [LOOP_OUTPUTS.index(m) for m in MEASUREMENTS]
-    a, b, c, d = (np.asarray(x, dtype=float) for x in (g.A, g.B, g.C, g.D))
-    ak, bk, ck, dk = (np.asarray(x, dtype=float) for x in (k.A, k.B, k.C, k.D))
-    cy, dyr, dyu = c[meas], d[meas, :1], d[meas, 1:]
-    loop = np.eye(1) - dk @ dyu  # u = Ck xk + Dk (Cy x + Dyr r + Dyu u)
-    if abs(np.linalg.det(loop)) < 1e-12:
-        raise ValueError("the loop is not well posed: 1 - D_K D_yu is singular")
-    li = np.linalg.inv(loop)
-    # u = li (Dk Cy x + Ck xk + Dk Dyr r)
-    ux, uk, ur = li @ dk @ cy, li @ ck, li @ dk @ dyr
-    # xk' = Ak xk + Bk (Cy x + Dyr r + Dyu u)
-    acl = np.block([[a + b[:, 1:] @ ux, b[:, 1:] @ uk],
-                    [bk @ (cy + dyu @ ux), ak + bk @ dyu @ uk]])
-    bcl = np.vstack([b[:, :1] + b[:, 1:] @ ur, bk @ (dyr + dyu @ ur)])
-    ccl = np.hstack([c + d[:, 1:] @ ux, d[:, 1:] @ uk])
-    dcl = d[:, :1] + d[:, 1:] @ ur
-    return control.ss(acl, bcl, ccl, dcl, inputs=["r"], outputs=list(LOOP_OUTPUTS), name="closed_loop")
+    c, d = np.asarray(g.C, dtype=float), np.asarray(g.D, dtype=float)
+    plant = control.ss(g.A, g.B, np.vstack([c, c[meas]]), np.vstack([d, d[meas]]))  # (z, y), (r, u)
+    cl = lower_lft(plant, control.ss(controller), len(MEASUREMENTS), 1)
+    return control.ss(cl.A, cl.B, cl.C, cl.D, inputs=["r"], outputs=list(LOOP_OUTPUTS), name="closed_loop")
 
 
 def controller_record(controller: control.LTI) -> dict[str, object]:

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -118,6 +117,7 @@ class ControlSetup:
     handling_target: str
     comfort_target: str
     uncertainty_weight: str
+    uncertainty: tuple[str, ...]  # the blocks of Δ, by name
 
     def plant(self, beta: float | None = None) -> control.StateSpace:
         """The weighted generalised plant for blend ``beta`` (the spec's by default)."""
@@ -128,10 +128,6 @@ class ControlSetup:
                                 w_act=parse_transfer_function(self.actuator_weight),
                                 target_sd=parse_transfer_function(self.handling_target),
                                 target_ab=parse_transfer_function(self.comfort_target), w_road=ROAD_WEIGHT)
-
-    @cached_property
-    def static_wheel_load(self) -> float:
-        return (self.car.mb + self.car.mw) * GRAVITY
 
 
 #: gain name in :class:`FixedStructure` → (parameter prefix, scaled by the force unit)
@@ -215,7 +211,8 @@ class ActiveSuspension(Family):
                             actuator_weight=str(v["actuator_weight"]),
                             handling_target=str(v["handling_target"]),
                             comfort_target=str(v["comfort_target"]),
-                            uncertainty_weight=str(v["uncertainty_weight"]))
+                            uncertainty_weight=str(v["uncertainty_weight"]),
+                            uncertainty=tuple(b.strip() for b in str(v["uncertainty"]).split(",")))
 
     # ----------------------------------------------------- per candidate
     def validate(self, parameters: Mapping[str, Any], variables: Sequence[str]) -> None:
@@ -276,11 +273,7 @@ class ActiveSuspension(Family):
             abscissa = _abscissa_function(a_cl.shape[0])(a_cl)
         else:
             abscissa = structure.spectral_abscissa(gains, plant)
-        static = (car.mb + car.mw) * GRAVITY
-        return {**{k: rms[k] for k in ("accel_rms", "accel_wk_rms", "travel_rms", "tyre_load_rms",
-                                       "force_rms")},
-                "travel_3sigma": 3.0 * rms["travel_rms"], "tyre_load_ratio": rms["tyre_load_rms"] / static,
-                "spectral_abscissa": abscissa}
+        return {**ride_outputs(rms, car), "spectral_abscissa": abscissa}
 
     def domain(self, values: Mapping[str, Any], n: int,
                outputs: Mapping[str, np.ndarray]) -> tuple[np.ndarray, list[str | None]]:
@@ -305,7 +298,8 @@ class ActiveSuspension(Family):
 
         A design result (no decision variables) also gets its objectives and
         constraints from these metrics, and is ``infeasible`` when its loop is
-        unstable or a constraint is violated.
+        unstable or a constraint is violated. A design that is not LTI (MPC)
+        brings its outputs, measured by simulation, and is judged the same way.
         """
         from workbench.control import loop
 
@@ -313,12 +307,11 @@ class ActiveSuspension(Family):
             return result
         if not result.controller and result.x:
             result.controller = loop.controller_record(self.controller(problem, result.x))
-        if not result.controller:
-            return result  # a design that is not LTI (MPC) measured itself
-        k = loop.controller_from_record(result.controller)
-        metrics, drawn = design_metrics(self.setup(problem), k)
-        result.outputs = {**metrics, **result.outputs} if result.x else metrics
-        result.certificate = {**result.certificate, **drawn}
+        if result.controller:
+            k = loop.controller_from_record(result.controller)
+            metrics, drawn = design_metrics(self.setup(problem), k)
+            result.outputs = {**metrics, **result.outputs} if result.x else metrics
+            result.certificate = {**result.certificate, **drawn}
         if not result.x:
             judge_design(problem, result)
         result.outputs = json_safe(result.outputs)
@@ -396,16 +389,22 @@ DESIGN_INTRO = ("The best run of each solver, measured on one loop (reference qu
 
 def _best_per_solver(problem: Problem, results: Any) -> dict[str, Any]:
     """Each solver's best feasible run (by the first objective), in the order solvers first appear."""
+    def value(r: Any) -> float:  # smaller is better
+        return float(problem.sign[0] * r.objectives[problem.objectives[0].name]) if problem.n_obj else 0.0
+
     best: dict[str, Any] = {}
-    sign = problem.sign[0] if problem.n_obj else 1.0
     for r in results:
-        if not r.ok or not r.outputs:
-            continue
-        value = sign * r.objectives.get(problem.objectives[0].name, np.inf) if problem.n_obj else 0.0
-        if r.solver not in best or value < sign * best[r.solver].objectives.get(problem.objectives[0].name,
-                                                                                    np.inf):
+        if r.ok and r.outputs and (r.solver not in best or value(r) < value(best[r.solver])):
             best[r.solver] = r
     return best
+
+
+def ride_outputs(rms: Mapping[str, Any], car: QuarterCarParams) -> dict[str, Any]:
+    """The RMS outputs on the random road from the RMS values (exact or simulated): adds 3σ travel and
+    the tyre load over the static wheel load."""
+    keys = ("accel_rms", "accel_wk_rms", "travel_rms", "tyre_load_rms", "force_rms")
+    return {**{k: rms[k] for k in keys}, "travel_3sigma": 3.0 * rms["travel_rms"],
+            "tyre_load_ratio": rms["tyre_load_rms"] / ((car.mb + car.mw) * GRAVITY)}
 
 
 def json_safe(outputs: Mapping[str, float]) -> dict[str, float | None]:
@@ -434,10 +433,9 @@ def judge_design(problem: Problem, result: Any) -> None:
         result.certificate["design_history"], result.history = result.history, []
     result.objectives = {o.name: float(out[o.name]) for o in problem.objectives}
     result.constraints = problem.constraint_report(out)
-    ineq, eq = problem.constraint_rows()
-    scale = problem._scale
-    violated = [c.name for c, _, lim, s in ineq if s * (out[c.name] - lim) / scale(lim) > FEASIBILITY_TOL]
-    violated += [c.name for c, _, lim, _ in eq if abs(out[c.name] - lim) / scale(lim) > FEASIBILITY_TOL]
+    ineq, eq = problem.normalised_rows(out)
+    violated = [c.name for c, g in ineq if g > FEASIBILITY_TOL]
+    violated += [c.name for c, h in eq if abs(h) > FEASIBILITY_TOL]
     if violated:
         result.status = "infeasible"
         result.message = "violates " + ", ".join(violated)
@@ -464,14 +462,12 @@ def design_metrics(setup: ControlSetup, controller: control.LTI) -> tuple[dict[s
     if abscissa >= 0:
         return out, {}
     rms = stochastic.road_rms(controller, setup.car, setup.road_class, setup.speed)
-    out.update({k: float(rms[k]) for k in ("accel_rms", "accel_wk_rms", "travel_rms", "tyre_load_rms",
-                                            "force_rms")})
-    out["travel_3sigma"] = 3.0 * out["travel_rms"]
-    out["tyre_load_ratio"] = out["tyre_load_rms"] / setup.static_wheel_load
+    out.update({k: float(v) for k, v in ride_outputs(rms, setup.car).items()})
     k = control.ss(controller)
     out["hinf_norm"] = hinf_norm(lower_lft(setup.plant(), k, len(loop.MEASUREMENTS), 1)).norm
     uncertain = uncertain_suspension_plant(
-        setup.beta, setup.car, w_unc=parse_transfer_function(setup.uncertainty_weight),
+        setup.beta, setup.car, blocks=setup.uncertainty,
+        w_unc=parse_transfer_function(setup.uncertainty_weight),
         w_act=parse_transfer_function(setup.actuator_weight),
         target_sd=parse_transfer_function(setup.handling_target),
         target_ab=parse_transfer_function(setup.comfort_target))

@@ -304,6 +304,13 @@ class Problem:
     def _scale(limit: float) -> float:
         return max(abs(limit), 1e-12) if limit != 0 else 1.0
 
+    def normalised_rows(self, outputs: Mapping[str, Any]) -> tuple[list[tuple[Constraint, Any]], ...]:
+        """(inequality rows ``g <= 0``, equality rows ``h = 0``) as (constraint, normalised value),
+        for outputs that are NumPy arrays, floats or CasADi expressions."""
+        ineq, eq = self.constraint_rows()
+        return ([(c, s * (outputs[c.name] - lim) / self._scale(lim)) for c, _, lim, s in ineq],
+                [(c, (outputs[c.name] - lim) / self._scale(lim)) for c, _, lim, _ in eq])
+
     # ------------------------------------------------------------- evaluate
     def values(self, X: np.ndarray) -> dict[str, Any]:
         """Parameter mapping for a population ``X`` of shape ``(n, n_var)``."""
@@ -328,11 +335,9 @@ class Problem:
             reasons = [(r or "model output is not finite") if b else r
                        for r, b in zip(reasons, bad, strict=True)]
         F = np.column_stack([out[o.name] for o in self.objectives]) if self.objectives else np.zeros((n, 0))
-        ineq, eq = self.constraint_rows()
-        G = np.column_stack([s * (out[c.name] - lim) / self._scale(lim) for c, _, lim, s in ineq]) \
-            if ineq else np.zeros((n, 0))
-        H = np.column_stack([(out[c.name] - lim) / self._scale(lim) for c, _, lim, _ in eq]) \
-            if eq else np.zeros((n, 0))
+        ineq, eq = self.normalised_rows(out)
+        G = np.column_stack([v for _, v in ineq]) if ineq else np.zeros((n, 0))
+        H = np.column_stack([v for _, v in eq]) if eq else np.zeros((n, 0))
         outside = domain > 0
         if outside.any():  # keep solvers away from garbage: finite, dominated values
             F = np.where(outside[:, None], np.where(self.sign > 0, 1e300, -1e300), F)
@@ -358,9 +363,9 @@ class Problem:
             vals[v.name] = x[j]
         out = self.family.model(vals)
         f = ca.vertcat(*[out[o.name] for o in self.objectives])
-        ineq, eq = self.constraint_rows()
-        g = ca.vertcat(*[s * (out[c.name] - lim) / self._scale(lim) for c, _, lim, s in ineq])
-        h = ca.vertcat(*[(out[c.name] - lim) / self._scale(lim) for c, _, lim, _ in eq])
+        ineq, eq = self.normalised_rows(out)
+        g = ca.vertcat(*[v for _, v in ineq])
+        h = ca.vertcat(*[v for _, v in eq])
         return Symbolic(x=x, f=f, g=g, h=h, outputs=out)
 
     # -------------------------------------------------------------- helpers

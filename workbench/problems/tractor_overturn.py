@@ -39,11 +39,10 @@ def _obstacle(values: Mapping[str, Any]) -> ov.Obstacle:
 def energy_margin(values: Mapping[str, Any]) -> Any:
     """``1 - KE / ΔPE`` where the uphill wheel leaves the obstacle (> 0: the tractor rolls back)."""
     body, slope, speed = _body(values), values["slope"], values["speed"]
-    if str(values["obstacle"]) == "triangle":  # leaves at the crest: closed form in the speed
-        height, ramp = values["obstacle_height"], 2.0 * values["obstacle_height"] / values["obstacle_length"]
-        phi = ov.roll_angle(height, body.track, slope)
-        rate = speed * ramp * bk.cos(slope) / (body.track * bk.cos(phi))
-        return 1.0 - ov.roll_kinetic_energy(body, rate) / ov.potential_barrier(body, slope, phi)
+    if str(values["obstacle"]) == "triangle":  # leaves at the crest at any speed: KE ∝ V², Eq. 3.146
+        height = values["obstacle_height"]
+        critical = ov.edge_critical_speed(body, slope, height, 2.0 * height / values["obstacle_length"])
+        return 1.0 - (speed / critical) ** 2
     if bk.is_symbolic(speed):
         raise NotImplementedError("the bump's separation point is found on a grid (NumPy only); "
                          "use a triangle obstacle for exact derivatives")

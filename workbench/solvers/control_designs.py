@@ -95,7 +95,7 @@ def run_hinf(problem: Problem, preset: SolverPreset, seed: int) -> Result:
         raise RuntimeError(f"no controller achieves γ ≤ {options['gamma_max']:g} (best {res.achieved:.4g})")
     same_weights = options["beta"] == problem.family.setup(problem).beta
     cert = {"design": "hinf", "beta": options["beta"], "achieved_hinf": res.achieved,
-            "history_of": "hinf_norm" if same_weights else "hinf_norm at the option's β",
+            "history_of": "hinf_norm" if same_weights else None,  # what `history` measures
             "gamma_claimed": res.gamma, "verified_by": "Bruinsma–Steinbuch H∞ norm of F_l(P, K)",
             "controller_order": int(res.controller.nstates)}
     return design_result(problem, preset, seed, res.controller, n_evaluations=1,
@@ -136,7 +136,7 @@ def run_musyn(problem: Problem, preset: SolverPreset, seed: int) -> Result:
     history = [[step.iteration, step.best_mu] for step in res.history]
     same_weights = options["beta"] == problem.family.setup(problem).beta
     cert = {"design": "musyn", "beta": options["beta"], "mu_rp_upper": res.mu_peak,
-            "history_of": "mu_rp_peak" if same_weights else "mu_rp_peak at the option's β",
+            "history_of": "mu_rp_peak" if same_weights else None,
             "mu_rp_lower": res.mu_lower,
             "iterations": [{"iteration": s.iteration, "d_order": s.order, "fit_error": s.fit_error,
                             "gamma": s.gamma, "mu_upper": s.mu_upper, "mu_lower": s.mu_lower,
@@ -198,7 +198,7 @@ def run_mpc(problem: Problem, preset: SolverPreset, seed: int) -> Result:
     from workbench.models import road
     from workbench.models.iso2631 import wk_state_space
     from workbench.models.ride import lsim
-    from workbench.problems.active_suspension import ActiveSuspension, json_safe, judge_design
+    from workbench.problems.active_suspension import ActiveSuspension, ride_outputs
 
     options = resolve_options(preset)
     setup = _setup(problem, "mpc")
@@ -219,11 +219,9 @@ def run_mpc(problem: Problem, preset: SolverPreset, seed: int) -> Result:
         return float(np.sqrt(np.mean(np.asarray(x)[skip] ** 2)))
 
     ab_wk = lsim(*wk_state_space(), tr.ab[:, None], RECORD_DT)[:, 0]
-    outputs = {"accel_rms": rms(tr.ab), "accel_wk_rms": rms(ab_wk), "travel_rms": rms(tr.sd),
-               "tyre_load_rms": rms(tr.tyre_load), "force_rms": rms(tr.fs)}
-    outputs |= {"travel_3sigma": 3.0 * outputs["travel_rms"],
-                "tyre_load_ratio": outputs["tyre_load_rms"] / setup.static_wheel_load,
-                "spectral_abscissa": float("nan")}
+    simulated = {"accel_rms": rms(tr.ab), "accel_wk_rms": rms(ab_wk), "travel_rms": rms(tr.sd),
+                 "tyre_load_rms": rms(tr.tyre_load), "force_rms": rms(tr.fs)}
+    outputs = {**ride_outputs(simulated, setup.car), "spectral_abscissa": float("nan")}
     peaks = bump.response.peaks()
     outputs |= {"bump_travel_peak": peaks["sd_peak"], "bump_accel_peak": peaks["ab_peak"],
                 "bump_force_peak": peaks["fs_peak"], "bump_tyre_load_peak": peaks["tyre_load_peak"]}
@@ -237,9 +235,6 @@ def run_mpc(problem: Problem, preset: SolverPreset, seed: int) -> Result:
             "travel_violation": max(bump.travel_violation, iso.travel_violation),
             "rms_by": f"simulation of {options['road_seconds']:g} s of a synthesised class "
                       f"{setup.road_class} road (seed {seed}), first 2 s left out"}
-    result = design_result(problem, preset, seed, None, n_evaluations=int(bump.iterations.size
+    return design_result(problem, preset, seed, None, n_evaluations=int(bump.iterations.size
                                                                           + iso.iterations.size),
-                           history=[], certificate=cert, outputs=outputs)
-    judge_design(problem, result)
-    result.outputs = json_safe(result.outputs)
-    return result
+                         history=[], certificate=cert, outputs=outputs)
