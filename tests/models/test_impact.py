@@ -12,7 +12,7 @@ import pytest
 import scipy.integrate
 import scipy.optimize
 
-from workbench.models import energy, full_car, impact, ride
+from workbench.models import full_car, impact, obstacle_energy, ride
 
 #: The book's own quarter car (Sec. 5.4 listing): ms, mu, ks, cs, kt.
 BOOK_CAR = dict(ms=400.0, mu=50.0, ks=15000.0, cs=1000.0, kt=200000.0)
@@ -117,7 +117,8 @@ def test_point_follower_equals_the_linear_simulation(unilateral, height):
 def test_linear_damper_energy_equals_obstacle_energy(shape, tol):
     obstacle = impact.Obstacle(shape, 0.05, 0.5)
     c = impact.quarter_car_crossing(**BOOK_CAR, obstacle=obstacle, speed=5.0, unilateral=False)
-    ref = energy.obstacle_energy(**BOOK_CAR, height=0.05, length=0.5, speed=5.0, shape=shape, steps=2000)
+    ref = obstacle_energy.obstacle_energy(**BOOK_CAR, height=0.05, length=0.5, speed=5.0, shape=shape,
+                                          steps=2000)
     # triangle: obstacle_energy is exact (apex on a sample), so the error is DOP853's (measured 3e-10);
     # bump and sine: obstacle_energy is O((l/steps)²) (measured 1.5e-6 and 1.6e-6)
     assert c.damper_energy == pytest.approx(ref, rel=tol)

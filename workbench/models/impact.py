@@ -23,7 +23,7 @@ Obstacle crossing (Eq. 2.6–2.8 profiles)
     :func:`body_crossing` and :func:`full_car_crossing` return a :class:`Crossing`: time
     series, peak and minimum tyre force, airborne intervals, peak body acceleration, travel
     extremes and the energy the dampers dissipate (rest to rest: the exact linear free-decay
-    tail is added, as in :func:`workbench.models.energy.obstacle_energy`).
+    tail is added, as in :func:`workbench.models.obstacle_energy.obstacle_energy`).
 
 Rigid wheel on an obstacle edge (Eq. 2.3–2.4, 2.9–2.11)
     A rigid wheel of radius ``r``, mass ``m`` and centroidal inertia ``Ī`` touching the edge
@@ -63,6 +63,7 @@ import numpy as np
 from workbench.models import backend as bk
 from workbench.models import full_car, lyapunov, quarter_car, road
 from workbench.models import sprung_body as sb
+from workbench.models.checks import check
 
 #: Standard gravity (m/s²) of the static tyre loads and of :func:`edge_dynamics`.
 GRAVITY = 9.80665
@@ -92,27 +93,10 @@ _MAX_EVENTS = 10_000
 
 
 # ------------------------------------------------------------------ argument checks
-def _check(name: str, value: Any, *, lower: float = 0.0, strict: bool = True,
-           upper: float | None = None, upper_strict: bool = False, allowed: str = "> 0") -> None:
-    """``ValueError`` naming ``name`` unless ``value`` is symbolic or finite within the bounds."""
-    if bk.is_symbolic(value):
-        return
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} = {value!r} is not a number (allowed: finite, {allowed})") from None
-    bad = ~np.isfinite(arr) | ((arr <= lower) if strict else (arr < lower))
-    if upper is not None:
-        bad |= (arr >= upper) if upper_strict else (arr > upper)
-    if np.any(bad):
-        shown = arr if arr.ndim == 0 else arr[bad].ravel()[0]
-        raise ValueError(f"{name} = {float(shown)!r} is not allowed (allowed: finite, {allowed})")
-
-
 def _check_step(height: Any, radius: Any) -> None:
     """``0 <= h < r``: the edge must be below the wheel centre."""
-    _check("radius", radius)
-    _check("height", height, strict=False, allowed=">= 0 and < radius")
+    check("radius", radius)
+    check("height", height, strict=False, allowed=">= 0 and < radius")
     if not bk.is_symbolic(height, radius) and np.any(np.asarray(height, dtype=float)
                                                      >= np.asarray(radius, dtype=float)):
         raise ValueError("height >= radius is not allowed (allowed: 0 <= height < radius; a step as "
@@ -123,7 +107,7 @@ def _scalar(name: str, value: Any, **bounds: Any) -> float:
     """A checked float (simulations take floats; loop over a population)."""
     if bk.is_symbolic(value) or np.ndim(value) != 0:
         raise ValueError(f"{name} has shape {np.shape(value)} (allowed: a float; loop over a population)")
-    _check(name, value, **bounds)
+    check(name, value, **bounds)
     return float(value)
 
 
@@ -598,12 +582,12 @@ def edge_dynamics(mass: Any, inertia: Any, radius: Any, angle: Any, rate: Any = 
     centre), e.g. quasi-statically without torque; otherwise the edge must also supply friction.
     """
     for name, value in (("mass", mass), ("inertia", inertia), ("radius", radius)):
-        _check(name, value)
-    _check("angle", angle, upper=np.pi, upper_strict=True, allowed="in (0, pi)")
+        check(name, value)
+    check("angle", angle, upper=np.pi, upper_strict=True, allowed="in (0, pi)")
     for name, value in (("rate", rate), ("torque", torque), ("push", push),
                         ("rolling_resistance", rolling_resistance)):
-        _check(name, value, lower=-np.inf, strict=True, allowed="any")
-    _check("g", g, strict=False, allowed=">= 0")
+        check(name, value, lower=-np.inf, strict=True, allowed="any")
+    check("g", g, strict=False, allowed=">= 0")
     s, c = bk.sin(angle), bk.cos(angle)
     alpha = (torque + (push - rolling_resistance) * radius * s - mass * g * radius * c) / (
         inertia + mass * radius**2)
@@ -637,9 +621,9 @@ def step_climb(load: Any, height: Any, radius: Any, rolling_resistance: Any = 0.
         ``(W cos θ + R_r sin θ)/(W sin θ - R_r cos θ)`` (``cot θ = tan β`` without ``R_r``).
         With ``cos β = 1 - h/r`` the push is ``W tan β``.
     """
-    _check("load", load)
+    check("load", load)
     _check_step(height, radius)
-    _check("rolling_resistance", rolling_resistance, strict=False, allowed=">= 0")
+    check("rolling_resistance", rolling_resistance, strict=False, allowed=">= 0")
     s, c = _sin_cos(height, radius)
     tangential = load * c + rolling_resistance * s
     return dict(zip(CLIMB_KEYS, (bk.arccos(c), rolling_resistance + load * c / s, radius * tangential,
@@ -679,9 +663,9 @@ def step_impact(mass: Any, inertia: Any, radius: Any, height: Any, speed: Any, c
     """
     for name, value in (("mass", mass), ("inertia", inertia), ("speed", speed),
                         ("contact_time", contact_time)):
-        _check(name, value)
+        check(name, value)
     _check_step(height, radius)
-    _check("restitution", restitution, strict=False, upper=1.0, allowed="in [0, 1]")
+    check("restitution", restitution, strict=False, upper=1.0, allowed="in [0, 1]")
     s, c = _sin_cos(height, radius)
     jn = mass * speed * c * (1.0 + restitution)
     jt = speed * (1.0 - s) * mass * inertia / (inertia + mass * radius**2)
@@ -704,9 +688,9 @@ def kelvin_voigt_contact(mass: Any, stiffness: Any, damping_ratio: Any = 0.0) ->
     on an edge ``m`` is the wheel's mass (the normal passes through its centre). Returns
     :data:`CONTACT_KEYS`.
     """
-    _check("mass", mass)
-    _check("stiffness", stiffness)
-    _check("damping_ratio", damping_ratio, strict=False, upper=1.0, upper_strict=True, allowed="in [0, 1)")
+    check("mass", mass)
+    check("stiffness", stiffness)
+    check("damping_ratio", damping_ratio, strict=False, upper=1.0, upper_strict=True, allowed="in [0, 1)")
     root = bk.sqrt(1.0 - damping_ratio**2)
     return dict(zip(CONTACT_KEYS, (np.pi / (bk.sqrt(stiffness / mass) * root),
                                    bk.exp(-damping_ratio * np.pi / root))))

@@ -54,6 +54,7 @@ from typing import Any
 import numpy as np
 
 from workbench.models import sprung_body as sb
+from workbench.models.checks import check_parameters
 
 #: Argument names of the model functions, in order (the names of
 #: :class:`workbench.models.full_car.FullCarParams`; units kg, kg m², m, m, N/m, N/m, N s/m, N s/m,
@@ -85,7 +86,7 @@ _BODY_OUTPUTS = ("heave_accel", "pitch_accel", "seat_accel_z") + OUTPUTS[3:]  # 
 
 def _check_car(ms: Any, iy: Any, a: Any, b: Any, ksf: Any, ksr: Any, muf: Any, mur: Any, ktf: Any,
                ktr: Any, csf: Any = 0.0, csr: Any = 0.0, seat: Any = 0.0) -> None:
-    sb.check_parameters(dict(ms=ms, iy=iy, a=a, b=b, ksf=ksf, ksr=ksr, muf=muf, mur=mur, ktf=ktf, ktr=ktr),
+    check_parameters(dict(ms=ms, iy=iy, a=a, b=b, ksf=ksf, ksr=ksr, muf=muf, mur=mur, ktf=ktf, ktr=ktr),
                         dict(csf=csf, csr=csr), dict(seat=seat))
 
 
@@ -99,7 +100,7 @@ def _body(ms: Any, iy: Any, a: Any, b: Any, ksf: Any, ksr: Any, csf: Any, csr: A
 # ------------------------------------------------------------- public functions
 def mass_matrix(ms: Any, iy: Any, muf: Any, mur: Any) -> Any:
     """``M = diag(ms, I_y, m_f, m_r)`` of Eq. 3.92–3.95 for :data:`COORDINATES`."""
-    sb.check_parameters(dict(ms=ms, iy=iy, muf=muf, mur=mur))
+    check_parameters(dict(ms=ms, iy=iy, muf=muf, mur=mur))
     return sb.mass_matrix(_DOFS, ms=ms, iy=iy, mu=(muf, mur))
 
 
@@ -111,7 +112,7 @@ def damping_matrix(a: Any, b: Any, csf: Any, csr: Any) -> Any:
          [-c_f,             a c_f,              c_f,     0],
          [-c_r,            -b c_r,                0,   c_r]]
     """
-    sb.check_parameters(dict(a=a, b=b), dict(csf=csf, csr=csr))
+    check_parameters(dict(a=a, b=b), dict(csf=csf, csr=csr))
     return sb.damping_matrix(_DOFS, x=(a, -b), y=(0.0, 0.0), cs=(csf, csr))
 
 
@@ -119,7 +120,7 @@ def stiffness_matrix(a: Any, b: Any, ksf: Any, ksr: Any, ktf: Any, ktr: Any) -> 
     """Symmetric stiffness matrix ``K`` of Eq. 3.92–3.95 for :data:`COORDINATES`: the damping matrix
     pattern with ``c → k`` plus the tyre stiffnesses on the wheel diagonal. The road enters as
     ``(0, 0, kt_f y_bf, kt_r y_br)`` on the right-hand side of ``M q̈ + C q̇ + K q``."""
-    sb.check_parameters(dict(a=a, b=b, ksf=ksf, ksr=ksr, ktf=ktf, ktr=ktr))
+    check_parameters(dict(a=a, b=b, ksf=ksf, ksr=ksr, ktf=ktf, ktr=ktr))
     return sb.stiffness_matrix(_DOFS, x=(a, -b), y=(0.0, 0.0), ks=(ksf, ksr), kt=(ktf, ktr))
 
 

@@ -70,6 +70,7 @@ from typing import Any
 import numpy as np
 
 from workbench.models import sprung_body as sb
+from workbench.models.checks import check_parameters
 
 #: Argument names of the model functions, in order (units: kg, kg m², m, m, N/m, N/m, N s/m, N s/m,
 #: kg, kg, N/m, N/m, N m/rad).
@@ -107,7 +108,7 @@ def _bars(l_left: Any, l_right: Any, k_antiroll: Any) -> tuple[tuple[int, int, A
 def _check_car(ms: Any, ix: Any, l_left: Any, l_right: Any, ks_left: Any, ks_right: Any, mu_left: Any,
                mu_right: Any, kt_left: Any, kt_right: Any, k_antiroll: Any, cs_left: Any = 0.0,
                cs_right: Any = 0.0, seat: Any = 0.0) -> None:
-    sb.check_parameters(dict(ms=ms, ix=ix, l_left=l_left, l_right=l_right, ks_left=ks_left,
+    check_parameters(dict(ms=ms, ix=ix, l_left=l_left, l_right=l_right, ks_left=ks_left,
                              ks_right=ks_right, mu_left=mu_left, mu_right=mu_right, kt_left=kt_left,
                              kt_right=kt_right),
                         dict(cs_left=cs_left, cs_right=cs_right, k_antiroll=k_antiroll), dict(seat=seat))
@@ -125,7 +126,7 @@ def _body(ms: Any, ix: Any, l_left: Any, l_right: Any, ks_left: Any, ks_right: A
 
 def mass_matrix(ms: Any, ix: Any, mu_left: Any, mu_right: Any) -> Any:
     """``M = diag(ms, I_x, m_L, m_R)`` of Eq. 3.96–3.99 for :data:`COORDINATES`."""
-    sb.check_parameters(dict(ms=ms, ix=ix, mu_left=mu_left, mu_right=mu_right))
+    check_parameters(dict(ms=ms, ix=ix, mu_left=mu_left, mu_right=mu_right))
     return sb.mass_matrix(_DOFS, ms=ms, ix=ix, mu=(mu_left, mu_right))
 
 
@@ -137,7 +138,7 @@ def damping_matrix(l_left: Any, l_right: Any, cs_left: Any, cs_right: Any) -> An
          [-c_L,                       -l_left c_L,                   c_L,           0],
          [-c_R,                        l_right c_R,                  0,             c_R]]
     """
-    sb.check_parameters(dict(l_left=l_left, l_right=l_right), dict(cs_left=cs_left, cs_right=cs_right))
+    check_parameters(dict(l_left=l_left, l_right=l_right), dict(cs_left=cs_left, cs_right=cs_right))
     return sb.damping_matrix(_DOFS, x=(0.0, 0.0), y=(l_left, -l_right), cs=(cs_left, cs_right))
 
 
@@ -147,7 +148,7 @@ def stiffness_matrix(l_left: Any, l_right: Any, ks_left: Any, ks_right: Any, kt_
     pattern with ``c → k``, the tyres on the wheel diagonal and the bar ``k_E g gᵀ / w²`` with
     ``g = (0, w, -1, 1)`` (so ``K[φ, φ] = l_left² k_L + l_right² k_R + k_E``). The road enters as
     ``(0, 0, kt_L y_bL, kt_R y_bR)`` on the right-hand side of ``M q̈ + C q̇ + K q``."""
-    sb.check_parameters(dict(l_left=l_left, l_right=l_right, ks_left=ks_left, ks_right=ks_right,
+    check_parameters(dict(l_left=l_left, l_right=l_right, ks_left=ks_left, ks_right=ks_right,
                              kt_left=kt_left, kt_right=kt_right), dict(k_antiroll=k_antiroll))
     return sb.stiffness_matrix(_DOFS, x=(0.0, 0.0), y=(l_left, -l_right), ks=(ks_left, ks_right),
                                kt=(kt_left, kt_right), bars=_bars(l_left, l_right, k_antiroll))

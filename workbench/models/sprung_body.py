@@ -58,6 +58,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from workbench.models import backend as bk
+from workbench.models.checks import check_parameters
 
 #: The body degrees of freedom a model may have, in coordinate order; ``heave`` is always one.
 BODY_DOFS = ("heave", "pitch", "roll")
@@ -80,34 +81,6 @@ class Names(NamedTuple):
 
 
 # ------------------------------------------------------------------ validation
-def check_parameters(positive: Mapping[str, Any], non_negative: Mapping[str, Any] | None = None,
-                     finite: Mapping[str, Any] | None = None) -> None:
-    """``ValueError`` (one line naming the argument) unless every numeric value is in its domain —
-    ``positive``: finite and > 0, ``non_negative``: finite and >= 0, ``finite`` — and all of them
-    broadcast together. CasADi symbols are not checked."""
-    groups = ((positive, "finite and > 0", lambda v: v > 0),
-              (non_negative or {}, "finite and >= 0", lambda v: v >= 0),
-              (finite or {}, "finite", lambda v: np.ones_like(v, dtype=bool)))
-    shapes = {}
-    for values, allowed, ok in groups:
-        for name, value in values.items():
-            if bk.is_symbolic(value):
-                continue
-            try:
-                v = np.asarray(value, dtype=float)
-            except (TypeError, ValueError):
-                raise ValueError(f"{name} = {value!r} must be a number or a numeric array") from None
-            good = np.isfinite(v) & ok(v)
-            if not np.all(good):
-                raise ValueError(f"{name} must be {allowed} (SI units), got {float(v[~good].flat[0])!r}")
-            shapes[name] = v.shape
-    try:
-        np.broadcast_shapes(*shapes.values())
-    except ValueError:
-        listed = ", ".join(f"{name} {shape}" for name, shape in shapes.items() if shape)
-        raise ValueError(f"parameter arrays do not broadcast together: {listed}") from None
-
-
 def _numeric(value: Any) -> Any:
     """A checked numeric value as a float or a float array (ints become floats); CasADi unchanged."""
     if bk.is_symbolic(value):
