@@ -157,13 +157,32 @@ def test_ipopt_finds_the_matched_load_resistance(tmp_path):
 
 def test_load_power_figure_peaks_at_the_matched_resistance(problem):
     """The figure's curves (load power over 200 log-spaced R_L) peak at the grid point nearest R_L*."""
-    (plot,) = problem.family.figures(problem, {"load_resistance": 5.0, "screw_lead": 0.008})
+    plot, _ = problem.family.figures(problem, {"load_resistance": 5.0, "screw_lead": 0.008})
     for label, lead in (("baseline", 0.01), ("optimised", 0.008)):
         curve = plot.curves[label]
         K = (0.0603 * 2 * np.pi / lead) ** 2 / 0.9
         best = np.sqrt(1.16 * (1.16 + K / 200.0))
         # the grid's spacing is 10^(3/199) = 3.5 %: the peak is one of the two points around R_L*
         assert abs(np.log(curve.x[np.argmax(curve.y)] / best)) <= np.log(10) * 3 / 199
+
+
+def test_power_against_speed_is_the_road_input_and_its_harvested_share(problem):
+    """The speed figure (5–60 m/s, the book's Fig. 4.10 range) against closed forms derived here.
+
+    Suspension power: the stationary car dissipates what the road puts in, ``k_t S_v / 4`` with
+    ``S_v = 4π² G_d(n0) n0² V`` (class C: ``G_d = 256e-6 m³``, ``n0 = 0.1``), whatever the design
+    (Zuo & Zhang 2013). Load power: its share ``η_m R_L/(R_c + R_L) · c_eq/(c_eq + c_p)``.
+    """
+    _, plot = problem.family.figures(problem, {"load_resistance": 5.0, "screw_lead": 0.008})
+    assert plot.curves["baseline: suspension (dampers)"].x[[0, -1]].tolist() == [5.0, 60.0]
+    for label, r_l, lead in (("baseline", 2.0, 0.01), ("optimised", 5.0, 0.008)):
+        V = plot.curves[f"{label}: suspension (dampers)"].x
+        road_input = 200e3 * 4 * np.pi**2 * 256e-6 * 0.01 * V / 4
+        c_eq = (0.0603 * 2 * np.pi / lead) ** 2 / (0.9 * (1.16 + r_l))
+        share = 0.9 * r_l / (1.16 + r_l) * c_eq / (c_eq + 200.0)
+        # the family's Lyapunov solution against the closed form: rounding of a 4-state solve, 1e-12
+        np.testing.assert_allclose(plot.curves[f"{label}: suspension (dampers)"].y, road_input, rtol=1e-10)
+        np.testing.assert_allclose(plot.curves[f"{label}: load (harvested)"].y, share * road_input, rtol=1e-10)
 
 
 def test_symbolic_form_and_gradients_match_numpy(problem):

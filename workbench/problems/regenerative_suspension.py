@@ -42,6 +42,10 @@ EFFICIENCY = Domain(0.0, 1.0, lower_open=True)
 """(0, 1]: a transmission passes some, at most all, of the mechanical power to the rotor."""
 
 
+#: Speeds (m/s) of the power-against-speed figure: the range of the book's Fig. 4.10.
+SWEEP_SPEEDS = np.linspace(5.0, 60.0, 12)
+
+
 def speed_psds(values: Mapping[str, Any]) -> np.ndarray:
     """One-sided road-velocity PSD ``S_v`` (m²/s² per Hz) at each of the spec's speeds."""
     road_class = str(values["road_class"])
@@ -163,4 +167,25 @@ class RegenerativeSuspension(Family):
                 curves[label] = self.model(values)["load_power"]
         return [LinePlot("Mean harvested power into the load against the load resistance R_L",
                          curves_of(grid, curves), xlabel="load resistance (Ω)", ylabel="load power (W)",
-                         xscale="log", yscale="linear")]
+                         xscale="log", yscale="linear"),
+                self.power_against_speed(problem, x_best)]
+
+    def power_against_speed(self, problem: Problem, x_best: Mapping[str, float]) -> LinePlot:
+        """The suspension's and the load's mean power over 5–60 m/s on the spec's road class (the sweep
+        of the book's Fig. 4.10), baseline and optimised: both are linear in ``S_v ∝ V``, so each design's
+        unit-PSD powers scale by ``S_v(V)``."""
+        speeds = SWEEP_SPEEDS
+        road_class = str(problem.parameters["road_class"])
+        scale = np.array([road.iso8608_velocity_psd(road_class, v) for v in speeds])
+        curves = {}
+        for label, x in (("baseline", problem.baseline()), ("optimised", x_best)):
+            if x is not None:
+                values = {**problem.parameters, **x}
+                out = self.model(values)
+                mean = float(np.dot(speed_sweep.weights(values), speed_psds(values)))
+                curves[f"{label}: suspension (dampers)"] = scale * float(out["suspension_power"]) / mean
+                curves[f"{label}: load (harvested)"] = scale * float(out["load_power"]) / mean
+        return LinePlot(f"Mean power dissipated in the suspension and delivered to the load against speed, "
+                        f"ISO 8608 class {road_class} (the sweep of the book's Fig. 4.10)",
+                        curves_of(speeds, curves), xlabel="speed (m/s)", ylabel="mean power (W)",
+                        xscale="linear", yscale="linear")
