@@ -10,22 +10,8 @@ import numpy as np
 import pytest
 import scipy.integrate
 
+from tests.models.book_quarter_car import BOOK_CAR, damper_velocity_gain2
 from workbench.models import energy, quarter_car, ride, road
-
-#: The book's own quarter car (Sec. 5.4 listing): ms, mu, cs, ks, kus.
-BOOK_CAR = dict(ms=400.0, mu=50.0, ks=15000.0, cs=1000.0, kt=200000.0)
-
-
-def _delta(ms, mu, ks, cs, kt, s):
-    """Characteristic polynomial of the quarter car (road velocity → any output)."""
-    return (ms * mu * s**4 + (ms + mu) * cs * s**3 + ((ms + mu) * ks + kt * ms) * s**2
-            + kt * cs * s + kt * ks)
-
-
-def _damper_velocity_gain2(ms, mu, ks, cs, kt, omega):
-    """|H(jω)|² from road velocity to ẏ2 - ẏ1: H(s) = -kt ms s² / Δ(s) (derived by hand from Eq. 3.85)."""
-    s = 1j * omega
-    return np.abs(-kt * ms * s**2 / _delta(ms, mu, ks, cs, kt, s)) ** 2
 
 
 # ------------------------------------------------------------------ random roads
@@ -57,7 +43,7 @@ def test_damper_velocity_variance_matches_frequency_quadrature(car):
 
     def integrand(u):  # f = e^u (Hz): the integrand spans decades
         f = np.exp(u)
-        return _damper_velocity_gain2(**car, omega=2 * np.pi * f) * S * f
+        return damper_velocity_gain2(**car, omega=2 * np.pi * f) * S * f
 
     edges = np.log([1e-6, 0.3, 3.0, 30.0, 300.0, 1e5, 1e9])
     quad = sum(scipy.integrate.quad(integrand, a, b, limit=400, epsabs=0, epsrel=1e-12)[0]
@@ -90,7 +76,7 @@ def test_damper_power_matches_a_time_simulation_on_a_synthesised_road():
     nu = k * dn
     nu = nu[(nu >= 0.01) & (nu <= 10.0)]
     omega = 2 * np.pi * nu * V
-    lines = BOOK_CAR["cs"] * np.sum(_damper_velocity_gain2(**BOOK_CAR, omega=omega) * omega**2
+    lines = BOOK_CAR["cs"] * np.sum(damper_velocity_gain2(**BOOK_CAR, omega=omega) * omega**2
                                     * road.iso8608_displacement_psd("C", nu) * dn)
     # joining the samples linearly averages the road velocity over each 0.5 ms step, an
     # attenuation 1 - (π f dt)²/3 of each line weighted by the f^-2 tail of the damper-velocity

@@ -12,10 +12,9 @@ import pytest
 import scipy.integrate
 import scipy.optimize
 
+from tests.models.book_quarter_car import BOOK_CAR
 from workbench.models import full_car, impact, obstacle_energy, ride
 
-#: The book's own quarter car (Sec. 5.4 listing): ms, mu, ks, cs, kt.
-BOOK_CAR = dict(ms=400.0, mu=50.0, ks=15000.0, cs=1000.0, kt=200000.0)
 G = impact.GRAVITY
 #: A 5 cm rectangular cleat 0.2 m long: at 10 m/s the wheel flies off its trailing edge.
 TALL_CLEAT = impact.Obstacle("cleat", 0.05, 0.2)

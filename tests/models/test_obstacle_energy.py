@@ -8,23 +8,9 @@ import numpy as np
 import pytest
 import scipy.integrate
 
+from tests.models.book_quarter_car import BOOK_CAR, damper_velocity_gain2
 from workbench.models import obstacle_energy as oe
 from workbench.regression import linear_fit
-
-#: The book's own quarter car (Sec. 5.4 listing): ms, mu, cs, ks, kus.
-BOOK_CAR = dict(ms=400.0, mu=50.0, ks=15000.0, cs=1000.0, kt=200000.0)
-
-
-def _delta(ms, mu, ks, cs, kt, s):
-    """Characteristic polynomial of the quarter car (road velocity → any output)."""
-    return (ms * mu * s**4 + (ms + mu) * cs * s**3 + ((ms + mu) * ks + kt * ms) * s**2
-            + kt * cs * s + kt * ks)
-
-
-def _damper_velocity_gain2(ms, mu, ks, cs, kt, omega):
-    """|H(jω)|² from road velocity to ẏ2 - ẏ1: H(s) = -kt ms s² / Δ(s) (derived by hand from Eq. 3.85)."""
-    s = 1j * omega
-    return np.abs(-kt * ms * s**2 / _delta(ms, mu, ks, cs, kt, s)) ** 2
 
 
 def _obstacle_spectrum_magnitude(shape, h, L, k):
@@ -45,7 +31,7 @@ def _parseval_energy(ms, mu, ks, cs, kt, h, L, V, shape):
     """cs ∫ v² dt = (cs/π) ∫_0^∞ |H(jω)|² |jω Y_b(ω)|² dω, Y_b(ω) = F(ω/V)/V (Parseval)."""
     def integrand(w):
         road_velocity = w * _obstacle_spectrum_magnitude(shape, h, L, w / V) / V
-        return cs / np.pi * _damper_velocity_gain2(ms, mu, ks, cs, kt, w) * road_velocity**2
+        return cs / np.pi * damper_velocity_gain2(ms, mu, ks, cs, kt, w) * road_velocity**2
 
     period = 2 * np.pi * V / L  # the spectrum has its zeros a period apart
     edges = np.concatenate([np.arange(40) * period, np.geomspace(40 * period, 1000 * period, 16)])
