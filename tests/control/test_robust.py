@@ -20,6 +20,7 @@ from workbench.control.robust import (
     allpass_interpolant,
     analyse_loop,
     frequency_response,
+    loop_mu_upper,
     mu_upper_two_blocks,
 )
 from workbench.control.uncertainty import UncertainBlock, UncertainPlant, UncertaintyStructure, upper_lft
@@ -88,6 +89,20 @@ def test_rs_mu_is_the_siso_closed_form(analysis, k_balanced) -> None:
     np.testing.assert_allclose(analysis.rs.lower, m11, rtol=1e-6)
     assert analysis.rs_peak.upper >= np.max(m11) * (1 - 1e-9)  # the grid values agree to 1e-9 (above)
     assert analysis.rs_margin == pytest.approx(1 / analysis.rs_peak.upper)
+
+
+def test_loop_mu_upper_is_the_closed_form_and_the_analysis(analysis, k_balanced) -> None:
+    """The per-design curves: μ_RS of one 1×1 block is |M11| (the closed form above, rounding 1e-9), and
+    μ_RP is the balanced bound :func:`analyse_loop` computes on the same grid (the same bound)."""
+    uncertain = uncertain_suspension_plant(0.5)
+    rs, rp = loop_mu_upper(k_balanced, uncertain, OMEGA)
+    balanced = analyse_loop(k_balanced, uncertain, OMEGA, upper="balanced")
+    keep = np.isin(balanced.rs.omega, OMEGA)  # analyse_loop adds the nominal H∞ peak frequency
+    np.testing.assert_allclose(rs, analysis.rs.upper[np.isin(analysis.rs.omega, OMEGA)], rtol=1e-9)
+    np.testing.assert_allclose(rp, balanced.rp.upper[keep], rtol=1e-9)
+    flipped = -control.ss(k_balanced)  # the feedback's sign reversed: the nominal loop is unstable
+    assert not is_stable(lower_lft(uncertain.plant, flipped, 2, 1))
+    assert loop_mu_upper(flipped, uncertain, OMEGA) is None
 
 
 def test_rs_margin_predicts_destabilising_size(analysis, k_balanced) -> None:

@@ -46,6 +46,7 @@ __all__ = [
     "allpass_interpolant",
     "analyse_loop",
     "frequency_response",
+    "loop_mu_upper",
     "mu_bounds",
     "mu_upper_two_blocks",
 ]
@@ -212,6 +213,28 @@ def mu_bounds(
 
 
 # ---------------------------------------------------------------- Δ realisation
+
+
+def loop_mu_upper(controller: control.LTI, uncertain: UncertainPlant, omega: np.ndarray,
+                  upper: UpperMethod = "balanced") -> tuple[np.ndarray, np.ndarray] | None:
+    """μ upper bounds over ``omega`` of ``u = K y`` on ``uncertain``: robust stability (the Δ channels)
+    and robust performance (with the performance block); ``None`` when the nominal loop is unstable.
+
+    The cheap per-design curve a family reports beside its other metrics (:func:`mu_bounds` without the
+    lower bound on the loop ``F_l(P, K)``); :func:`analyse_loop` gives bounds with certificates, the
+    worst-case gain and refined peaks.
+    """
+    from workbench.control.hinf import lower_lft
+    from workbench.control.norms import is_stable
+
+    loop = lower_lft(uncertain.plant, control.ss(controller), uncertain.nmeas, uncertain.ncon)
+    if not is_stable(loop):
+        return None
+    M = frequency_response(loop, omega)
+    n = uncertain.structure.n_unc
+    rs = mu_bounds(M[:, :n, :n], uncertain.structure.rs_blocks(), upper, with_lower=False)[0]
+    rp = mu_bounds(M, uncertain.structure.rp_blocks(), upper, with_lower=False)[0]
+    return rs, rp
 
 
 def allpass_interpolant(value: complex, omega0: float) -> control.TransferFunction:

@@ -524,20 +524,15 @@ MU_OMEGA = np.logspace(-1, 3, 200)  # rad/s
 def _mu_over_speeds(setup: YawSetup, k: control.StateSpace,
                     omega: np.ndarray) -> tuple[dict[str, float], MuCurve | None]:
     """Peak μ upper bounds (RS, RP) at every grid speed; the curve is the pointwise largest."""
-    from workbench.control.hinf import lower_lft
-    from workbench.control.norms import is_stable
-    from workbench.control.robust import frequency_response, mu_bounds
+    from workbench.control.robust import loop_mu_upper
 
     rs_all, rp_all, nominal_rp = [], [], math.nan
     for speed in setup.speeds:
-        uncertain = setup.uncertain_plant(speed)
-        loop = lower_lft(uncertain.plant, k, uncertain.nmeas, uncertain.ncon)
-        if not is_stable(loop):
+        curves = loop_mu_upper(k, setup.uncertain_plant(speed), omega, MU_UPPER)
+        if curves is None:
             return {"mu_rs_peak": math.inf, "mu_rp_peak": math.inf, "mu_rp_nominal_speed": math.nan}, None
-        M = frequency_response(loop, omega)
-        n = uncertain.structure.n_unc
-        rs_all.append(mu_bounds(M[:, :n, :n], uncertain.structure.rs_blocks(), MU_UPPER, with_lower=False)[0])
-        rp_all.append(mu_bounds(M, uncertain.structure.rp_blocks(), MU_UPPER, with_lower=False)[0])
+        rs_all.append(curves[0])
+        rp_all.append(curves[1])
         if speed == setup.speed:
             nominal_rp = float(np.max(rp_all[-1]))
     rs, rp = np.max(rs_all, axis=0), np.max(rp_all, axis=0)
