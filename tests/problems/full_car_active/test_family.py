@@ -1,0 +1,185 @@
+"""The full-car family: the passive car against the passive family, the exact RMS on the grid against
+adaptive quadrature and against a Lyapunov solution, the bump run against superposed open-loop runs, the
+MPC model against the car, bad input through the CLI, and the design study through compare."""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+import pytest
+
+from tests.conftest import REPO, refused_line
+from workbench.models import full_car, ride, road_tracks, spectral
+from workbench.problems import full_car_ride
+from workbench.problems.full_car_active import family
+from workbench.problems.full_car_active import plant as P
+from workbench.spec import load_preset, load_spec
+
+SPEC = REPO / "problems" / "full_car_active.toml"
+NO_CONTROLLER = (np.zeros((0, 0)), np.zeros((0, 7)), np.zeros((4, 0)), np.zeros((4, 7)))
+
+
+def _setup() -> family.FullCarSetup:
+    problem = load_spec(SPEC).build()
+    return problem.family.setup(problem)
+
+
+def _lqg_matrices(setup: family.FullCarSetup) -> tuple[np.ndarray, ...]:
+    from workbench.control.lqg import lqg_design
+    from workbench.control.stationary import controller_matrices
+
+    weights = load_preset(REPO / "solvers" / "fullcar_lqg.toml").options["output_weights"]
+    k = control.ss(lqg_design(setup.stochastic_plant(), weights).controller)
+    return controller_matrices(k, setup.nmeas, setup.ncon)
+
+
+def _loop(setup: family.FullCarSetup, matrices: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
+    from workbench.control.stationary import closed_loop_matrices
+
+    return closed_loop_matrices(P.road_plant(setup.car, setup.measurements), *matrices)
+
+
+def test_passive_car_equals_the_passive_family() -> None:
+    """u = 0: the family's grid RMS and vibration total value equal ``full_car_ride.variances`` of the same
+    car at one speed (another realisation of the car; the family's grid reaches down to 0.005 Hz where
+    the passive family's stops at 0.05 Hz with an ω² tail, measured 1e-8 apart: 1e-6 relative)."""
+    setup = _setup()
+    rms = family.grid_rms(setup, *_loop(setup, NO_CONTROLLER))
+    out = family.summarise(setup, rms)
+    values = dict(setup.values)
+    var = np.asarray(full_car_ride.variances(values, setup.speed), dtype=float)
+    row = {name: k for k, name in enumerate(full_car_ride.ROWS)}
+    for name in ("travel_FL", "travel_RR", "tyre_load_FR", "tyre_load_RL"):
+        assert rms[name] == pytest.approx(np.sqrt(var[row[name]]), rel=1e-6), name
+    k2 = {"seat_z": 1.0, "seat_x": 1.0, "seat_y": 1.0, "seat_rx": 0.63**2, "seat_ry": 0.40**2}  # Clause 8.2
+    iso_rows = ("seat_accel_z", "seat_accel_x", "seat_accel_y", "roll_accel", "pitch_accel")
+    vtv = np.sqrt(sum(k2[a] * var[row[r]] for (a, _), r in zip(family.SEAT_AXES, iso_rows, strict=True)))
+    assert out["seat_vtv"] == pytest.approx(vtv, rel=1e-6)
+    assert out["force_front_rms"] == 0.0
+
+
+def test_lqg_grid_rms_equals_adaptive_quadrature_with_the_exact_road() -> None:
+    """LQG loop: the fixed grid (exact isotropic coherency, exact delay e^{-jωτ}) against
+    ``spectral.output_variances`` (adaptive Gauss–Kronrod to rtol 1e-8 over 0 < ω < ∞, the warp
+    integrator allowed). The grid's own error bounds the agreement: 1e-4 relative in the RMS."""
+    setup = _setup()
+    Acl, Bcl, Ccl = _loop(setup, _lqg_matrices(setup))
+    rms = family.grid_rms(setup, Acl, Bcl, Ccl)
+    v = setup.values
+    track = 0.5 * (v["front_track"] + v["rear_track"])
+    spectrum = road_tracks.iso8608_road("C")
+
+    def csd(w: np.ndarray) -> np.ndarray:
+        return road_tracks.velocity_csd(w, setup.speed, spectrum, "full", track_width=track,
+                                        wheelbase=setup.road.delay * setup.speed)
+
+    names = ("heave_accel", "roll_accel", "travel_FL", "tyre_load_RR", "effort_RL")
+    rows = [P.STOCHASTIC_OUTPUTS.index(n) for n in names]
+    ref = spectral.output_variances(Acl, Bcl, Ccl[rows], np.zeros((len(rows), 4)), csd, rtol=1e-8,
+                                    breakpoints=(1.0 / setup.road.delay,))
+    for name, value in zip(names, ref.value, strict=True):
+        assert rms[name] == pytest.approx(np.sqrt(value), rel=1e-4), name
+
+
+def test_lqg_grid_rms_equals_lyapunov_with_the_design_road() -> None:
+    """The limit where both apply: the grid driven by the design plant's own road (the road model's
+    rational CSD, Padé delay and first-order coherency) against the Lyapunov RMS of the LQG loop on the
+    reduced stochastic plant (``closed_loop_rms``). It checks the warp split and the road model in closed
+    loop; the grid's error bounds it: 1e-4 relative."""
+    from workbench.control.stationary import closed_loop_matrices, closed_loop_rms
+
+    setup = _setup()
+    matrices = _lqg_matrices(setup)
+    lp = setup.stochastic_plant()
+    exact = closed_loop_rms(lp, *closed_loop_matrices(lp, *matrices))
+    model = P.road_model(setup.road, P.warp_split(setup.car))
+    omega, _ = family._grid()
+    G = np.array([model(1j * w)[:4] for w in omega])
+    S = G @ np.conj(np.swapaxes(G, 1, 2)) / np.pi  # unit two-sided white → one-sided per rad/s
+    rms = family.grid_rms(setup, *_loop(setup, matrices), csd=S)
+    for name in ("heave_accel", "pitch_accel", "roll_accel", "travel_RL", "tyre_load_FL", "effort_FR"):
+        assert rms[name] == pytest.approx(exact[name], rel=1e-4), name
+
+
+def test_passive_bump_run_is_the_superposition_of_the_front_and_rear_runs() -> None:
+    """u = 0: the unreduced car run once for the front-left input by ``ride.lsim``, the rear-left run that
+    input shifted by L/V (a whole number of steps), summed: the family's run to 1e-9 of the peak (the same
+    exact-ZOH propagations in another order); the right wheels see nothing, yet roll is excited."""
+    setup = _setup()
+    response = family.bump_response(setup, NO_CONTROLLER)
+    A, B, C, D = (np.asarray(m, dtype=float) for m in full_car.state_space(setup.car))
+    t = response.t
+    dt = t[1] - t[0]
+    lag = round(setup.road.delay / dt)
+    assert lag * dt == pytest.approx(setup.road.delay, rel=1e-12)
+    velocity = family.bump_road(setup, dt, t.size)[:, 0]
+    front = ride.lsim(A, B[:, :1], C, D[:, :1], velocity, dt)
+    rear = ride.lsim(A, B[:, 2:3], C, D[:, 2:3], velocity, dt)
+    rear = np.vstack([np.zeros((lag, C.shape[0])), rear[:-lag]])
+    for name in ("heave_accel", "pitch_accel", "roll_accel", "travel_FR", "tyre_load_RL"):
+        want = front[:, full_car.OUTPUTS.index(name)] + rear[:, full_car.OUTPUTS.index(name)]
+        np.testing.assert_allclose(response.signals[name], want, atol=1e-9 * np.abs(want).max())
+    assert np.abs(response.signals["roll_accel"]).max() > 1.0
+
+
+def test_mpc_model_predicts_the_car() -> None:
+    """One step of the prediction model from a state of the unreduced car (a warp ξ included) equals the
+    car's exact ZOH step and outputs (1e-9 relative): the reduced coordinates, the held force and the warp
+    column ``C p``."""
+    setup = _setup()
+    dt = 0.01
+    model = setup.mpc_model(dt)
+    lp = P.road_plant(setup.car, setup.measurements)
+    split = P.warp_split(setup.car)
+    rng = np.random.default_rng(3)
+    x = rng.normal(size=15) * 1e-2
+    u_prev, u = rng.normal(size=4) * 500, rng.normal(size=4) * 500
+    phi, gamma = ride.discretise(lp.A, lp.Bu, dt)
+    x1 = phi @ x + gamma @ u
+    rows = [lp.output_index(n) for n in P.PERFORMANCE]
+    want = lp.Cz[rows] @ x1 + lp.Dzu[rows] @ u
+    xi = split.left @ x
+    assert split.left @ x1 == pytest.approx(xi, abs=1e-15)  # the forces do not move the warp
+    state = model.A @ np.r_[split.R @ x, u_prev] + model.B @ u
+    got = model.C @ state + model.F[:, 0] * xi
+    np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9 * np.abs(want).max())
+
+
+def test_bad_input_is_refused_in_one_line(tmp_path, cli) -> None:
+    text = SPEC.read_text()
+    anchor = 'road_class = "C"'
+    cases = [(anchor, f'{anchor}\nmeasurements = "travel_FL, yaw_rate"', "unknown measurement 'yaw_rate'"),
+             (anchor, f'{anchor}\nroll_weight = "1/(s - 2)"', "roll_weight"),
+             (anchor, f'{anchor}\nsprung_mass = "-1460 kg"', "sprung_mass"),
+             ('coherence = "isotropic"', 'coherence = "independent"', "coherence"),
+             ("spread_roll_inertia = 0.2", "spread_roll_inertia = 1.0", "spread_roll_inertia"),
+             (anchor, f'{anchor}\npade_order = 0', "pade_order")]
+    for k, (old, new, message) in enumerate(cases):
+        path = tmp_path / f"bad{k}.toml"
+        path.write_text(text.replace(old, new))
+        line = refused_line(cli("validate", str(path)))
+        assert message in line, line
+
+
+@pytest.mark.slow
+def test_the_design_study_runs_through_compare(tmp_path, cli) -> None:
+    from workbench.store import Store
+
+    out = tmp_path / "out"
+    # the spec's study without its μ-synthesis (several minutes; D–K is checked by the tests of control/)
+    proc = cli("compare", str(SPEC), "--solvers", "fullcar_hinf,fullcar_lqg,fullcar_mpc,passive",
+               "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    html = (out / "index.html").read_text()
+    assert "over the bump" in html and "Robust performance μ" in html
+    with Store(out / "results.sqlite") as store:
+        results = {r.solver: r for r in store.results()}
+    hinf, lqg, mpc, passive = (results[s] for s in ("fullcar_hinf", "fullcar_lqg", "fullcar_mpc", "passive"))
+    assert all(r.ok for r in (hinf, lqg, mpc, passive))
+    # the verified γ and the family's own norm of the same loop: the norm's relative accuracy is 1e-6
+    assert hinf.design.achieved.value == pytest.approx(hinf.outputs["hinf_norm"], rel=1e-6)
+    assert hinf.outputs["mu_rp_peak"] >= hinf.outputs["mu_rs_peak"] * (1 - 1e-9)
+    # every active design lowers the seat's vibration total value against the passive car
+    assert max(r.outputs["seat_vtv"] for r in (hinf, lqg, mpc)) < passive.outputs["seat_vtv"]
+    # the MPC's hard force limit holds over the bump (OSQP's tolerance 1e-6 relative)
+    assert mpc.outputs["bump_force_peak"] <= 2000.0 * (1 + 1e-5)
