@@ -182,7 +182,8 @@ def test_power_against_speed_is_the_road_input_and_its_harvested_share(problem):
         share = 0.9 * r_l / (1.16 + r_l) * c_eq / (c_eq + 200.0)
         # the family's Lyapunov solution against the closed form: rounding of a 4-state solve, 1e-12
         np.testing.assert_allclose(plot.curves[f"{label}: suspension (dampers)"].y, road_input, rtol=1e-10)
-        np.testing.assert_allclose(plot.curves[f"{label}: load (harvested)"].y, share * road_input, rtol=1e-10)
+        np.testing.assert_allclose(plot.curves[f"{label}: load (harvested)"].y, share * road_input,
+                                   rtol=1e-10)
 
 
 def test_symbolic_form_and_gradients_match_numpy(problem):
