@@ -185,6 +185,85 @@ class MuCurve:
 
 
 @dataclass(frozen=True)
+class SemiActiveDesign:
+    """A semi-active damper design: the law at every corner, the damper range, and the Monte Carlo it is
+    measured by (:mod:`workbench.models.semi_active`; the family's ``finish`` runs it).
+
+    Attributes
+    ----------
+    law
+        One of :data:`workbench.models.semi_active.LAW_NAMES` (the same law at every corner).
+    corners
+        The car's corner names, in the order of every per-corner field.
+    c_min, c_max
+        Damper range per corner (N·s/m, finite, ``0 <= c_min <= c_max``).
+    gains
+        The law's coefficient per corner (N·s/m): ``c`` of ``passive``, ``c_sky`` of ``skyhook``,
+        ``c_ground`` of ``groundhook``, the gain of ``hybrid``; empty for ``on_off_skyhook`` and
+        ``clipped_optimal``.
+    alpha
+        The skyhook share of ``hybrid`` (None for the other laws).
+    state_gain
+        ``clipped_optimal``: ``K`` (one row per corner, one column per state of the car), the demanded
+        force ``F = -K x``; empty for the other laws.
+    dt, duration, settle
+        Step (s), road period over which the statistics are taken (s) and the run before it (s).
+    seeds
+        The ``numpy.random.default_rng`` seed of each synthesised road.
+    """
+
+    law: str
+    corners: tuple[str, ...]
+    c_min: tuple[float, ...]
+    c_max: tuple[float, ...]
+    gains: tuple[float, ...] = ()
+    alpha: float | None = None
+    state_gain: tuple[tuple[float, ...], ...] = ()
+    dt: float = 1e-3
+    duration: float = 30.0
+    settle: float = 5.0
+    seeds: tuple[int, ...] = ()
+
+    def __post_init__(self) -> None:
+        k = len(self.corners)
+        object.__setattr__(self, "corners", tuple(self.corners))
+        for name in ("c_min", "c_max", "gains"):
+            object.__setattr__(self, name, tuple(float(v) for v in getattr(self, name)))
+        object.__setattr__(self, "state_gain", tuple(tuple(float(v) for v in row) for row in self.state_gain))
+        object.__setattr__(self, "seeds", tuple(int(s) for s in self.seeds))
+        sizes = {"c_min": len(self.c_min), "c_max": len(self.c_max)}
+        if self.gains:
+            sizes["gains"] = len(self.gains)
+        if self.state_gain:
+            sizes["state_gain"] = len(self.state_gain)
+        wrong = [f"{name} has {n}" for name, n in sizes.items() if n != k]
+        if wrong or not self.seeds:
+            raise ValueError(f"a semi-active design with {k} corners needs one value per corner and at least "
+                             f"one seed ({', '.join(wrong) or 'no seeds'})")
+        values = (*self.c_min, *self.c_max, *self.gains, *(v for row in self.state_gain for v in row))
+        if not all(math.isfinite(v) for v in values) or any(lo > hi for lo, hi in zip(self.c_min, self.c_max,
+                                                                                       strict=True)):
+            raise ValueError("a semi-active design needs finite values and c_min <= c_max at every corner")
+
+    def laws(self) -> tuple[Any, ...]:
+        """The :class:`workbench.models.semi_active.DamperLaw` of each corner."""
+        from workbench.models.semi_active import corner_laws
+
+        return corner_laws(self.law, len(self.corners), self.gains, self.alpha, self.state_gain)
+
+    def dampers(self) -> tuple[Any, ...]:
+        """The :class:`workbench.models.semi_active.SemiActiveDamper` of each corner."""
+        from workbench.models.semi_active import SemiActiveDamper
+
+        return tuple(SemiActiveDamper(lo, hi) for lo, hi in zip(self.c_min, self.c_max, strict=True))
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> SemiActiveDesign:
+        """The inverse of ``dataclasses.asdict`` after JSON."""
+        return cls(**{**data, "corners": tuple(data["corners"]), "seeds": tuple(data["seeds"])})
+
+
+@dataclass(frozen=True)
 class Design:
     """What a controller design produced, typed: the record families, solvers and reports share.
 
@@ -192,9 +271,9 @@ class Design:
     ----------
     method
         The design method: ``"hinf"``, ``"musyn"``, ``"lqg"``, ``"mpc"``, ``"passive"``,
-        ``"fixed_structure"`` (tuned gains), ...
+        ``"semi_active"``, ``"fixed_structure"`` (tuned gains), ...
     controller
-        The LTI controller; None for a design that is not LTI (MPC).
+        The LTI controller; None for a design that is not LTI (MPC, semi-active).
     history_of
         The output the run's ``history`` measures (e.g. ``"hinf_norm"``), or None when it
         measures something no output of the spec is (a norm on other design weights).
@@ -213,6 +292,9 @@ class Design:
     mpc
         A constrained MPC's set-up (:class:`workbench.control.mpc.MpcDesign`: options and
         interval), which the family's ``finish`` runs in closed loop; None for other designs.
+    semi_active
+        A semi-active damper design (:class:`SemiActiveDesign`), which the family's ``finish``
+        simulates; None for other designs.
     """
 
     method: str
@@ -224,6 +306,7 @@ class Design:
     reported: Mapping[str, Any] = field(default_factory=dict)
     own_history: tuple[tuple[float, float], ...] = ()
     mpc: MpcDesign | None = None
+    semi_active: SemiActiveDesign | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "reported", dict(self.reported))
@@ -251,9 +334,10 @@ class Design:
 
             return MpcDesign.from_dict(d)
 
-        data = {"mpc": None, **data}  # results stored before MPC designs were typed have no "mpc"
+        # results stored before MPC and semi-active designs were typed have no "mpc", "semi_active"
+        data = {"mpc": None, "semi_active": None, **data}
         return cls(**{**data, "controller": part("controller", ControllerRecord.from_dict),
-                      "mpc": part("mpc", mpc),
+                      "mpc": part("mpc", mpc), "semi_active": part("semi_active", SemiActiveDesign.from_dict),
                       "achieved": part("achieved", lambda d: VerifiedNorm(**d)),
                       "time_response": part("time_response", lambda d: SampledResponse(**d)),
                       "mu": part("mu", lambda d: MuCurve(**d))})

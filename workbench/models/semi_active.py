@@ -1,4 +1,5 @@
-"""Semi-active dampers on the quarter car: control laws, the clipping a damper imposes, time simulation.
+"""Semi-active dampers on a linear car, one per corner: control laws, the clipping a damper imposes,
+time simulation (quarter, half and full car).
 
 A semi-active damper only dissipates: it gives ``F = -c(t) v_rel`` with a coefficient
 ``c(t) ∈ [c_min, c_max]`` it can change at will (Karnopp, Crosby & Harwood 1974,
@@ -23,20 +24,26 @@ half or full car can give each corner its own law. Their parameters, the damper 
 the car may be floats or NumPy arrays broadcast together (a batch of candidates and/or
 Monte-Carlo seeds); a law's :meth:`~DamperLaw.force` also takes CasADi scalars.
 
-The simulation (:func:`simulate`) integrates the linear part exactly and holds the
-damper force over each step: the quarter car of :func:`quarter_car.actuated_state_space`
-with the damping ``c_min`` (the part the damper always gives) and the ISO 2631-1 Wk
-filter on body acceleration (:func:`iso2631.wk_state_space`), discretised by the exact
-zero-order hold of :func:`ride.discretise` for road velocity and the extra damper force
-``u = F + c_min v_rel``, both constant over a step (the road profile is joined
-linearly). ``F`` is computed from the state at the start of each step, so the only
-discretisation error is that of the held force: first order in ``dt`` (a lag of about
-``dt/2``). It vanishes when ``c_min = c_max`` (then ``u = 0`` and the passive car is
-exact). Measured by step halving (book car, class C road at 20 m/s, damper 200–4000
-N·s/m): at ``dt = 1 ms`` under 0.4 % for skyhook, groundhook and hybrid, under 0.8 % for a
-clipped LQR; the two-state skyhook chatters on its switching surface and needs ``dt`` of
-about 0.25 ms for 1 %. The simulation is NumPy only (a switching law has no useful
-derivative).
+The car is a :class:`LinearCar`: any linear model with road-velocity inputs and one force
+input per corner, without its semi-active dampers, and per corner the rows of the body
+velocity at the damper and of the wheel velocity (:func:`quarter_car_model`;
+:meth:`LinearCar.from_state_space` for :func:`pitch_plane.actuated_state_space` and
+:func:`full_car.actuated_state_space`). The simulation (:func:`simulate_car`; the quarter
+car's :func:`simulate`) integrates the linear part exactly and holds the damper forces over
+each step: the car with the damping ``c_min`` at every corner (the part the damper always
+gives) and the ISO 2631-1 Wk filter on chosen outputs (:func:`iso2631.wk_state_space`),
+discretised by the exact zero-order hold of :func:`ride.discretise` for the road velocities
+and the extra damper forces ``u_i = F_i + c_min,i v_rel,i``, all constant over a step (the
+road profile is joined linearly). A rear wheel on the front's road ``L / V`` later gets the
+same road delayed by whole steps (:func:`delay_steps`, :func:`delayed`). ``F`` is computed
+from the state at the start of each step, so the only discretisation error is that of the
+held force: first order in ``dt`` (a lag of about ``dt/2``). It vanishes when ``c_min =
+c_max`` (then ``u = 0`` and the passive car is exact). Measured by step halving (book
+quarter car, class C road at 20 m/s, damper 200–4000 N·s/m): at ``dt = 1 ms`` under 0.4 % for
+skyhook, groundhook and hybrid, under 0.8 % for a clipped LQR; the two-state skyhook chatters
+on its switching surface and needs ``dt`` of about 0.25 ms for 1 %. On the half car (skyhook
+front, hybrid rear) halving 1 ms changes every RMS by at most 0.31 %. The simulation is NumPy
+only (a switching law has no useful derivative).
 
 A check any law must pass: on a white road velocity of one-sided PSD ``S_v`` the mean
 damper power is ``kt S_v / 4`` whatever the damper does (the energy balance of the
@@ -330,101 +337,420 @@ class ClippedOptimal(DamperLaw):
         return -np.sum(self.gain * x[..., :n], axis=-1)
 
 
+#: Names of the laws a design names (:func:`corner_laws`), in the order the docs list them.
+LAW_NAMES = ("passive", "skyhook", "on_off_skyhook", "groundhook", "hybrid", "clipped_optimal")
+_GAIN_LAWS = {"passive": Passive, "skyhook": Skyhook, "groundhook": Groundhook}
+
+
+def corner_laws(law: str, k: int, gains: Sequence[float] = (), alpha: float | None = None,
+                state_gain: Sequence[Sequence[float]] = ()) -> tuple[DamperLaw, ...]:
+    """The laws of ``k`` corners named by ``law`` (:data:`LAW_NAMES`) and its parameters.
+
+    ``gains`` (one per corner, N·s/m) is ``c`` of :class:`Passive`, ``c_sky`` of :class:`Skyhook`,
+    ``c_ground`` of :class:`Groundhook` and the gain of :class:`Hybrid` (with ``alpha``);
+    ``state_gain`` (one row per corner) the ``K`` of :class:`ClippedOptimal`; :class:`OnOffSkyhook`
+    takes none. ``ValueError`` (one line) for an unknown law or missing or surplus parameters.
+    """
+    if law not in LAW_NAMES:
+        raise ValueError(f"unknown semi-active law {law!r}; allowed: {', '.join(LAW_NAMES)}")
+    needs = {"gains": law in (*_GAIN_LAWS, "hybrid"), "alpha": law == "hybrid",
+             "state_gain": law == "clipped_optimal"}
+    given = {"gains": len(gains) > 0, "alpha": alpha is not None, "state_gain": len(state_gain) > 0}
+    wrong = [name for name in needs if needs[name] != given[name]]
+    if wrong or (needs["gains"] and len(gains) != k) or (needs["state_gain"] and len(state_gain) != k):
+        takes = ", ".join(n for n in needs if needs[n]) or "no parameters"
+        raise ValueError(f"the {law} law takes {takes} (one per corner, {k})")
+    if law in _GAIN_LAWS:
+        return tuple(_GAIN_LAWS[law](g) for g in gains)
+    if law == "hybrid":
+        return tuple(Hybrid(g, alpha) for g in gains)
+    if law == "clipped_optimal":
+        return tuple(ClippedOptimal(row) for row in state_gain)
+    return (OnOffSkyhook(),) * k
+
+
+# ----------------------------------------------------------------------------- the linear car
+@dataclass(frozen=True, eq=False)
+class LinearCar:
+    """A linear car with semi-active corners, ``ẋ = A x + B (w, u)``, ``y = C x + D (w, u)``.
+
+    Attributes
+    ----------
+    A, B, C, D
+        ``(..., n, n)``, ``(..., n, n_road + k)``, ``(..., p, n)``, ``(..., p, n_road + k)``: the car
+        *without* its semi-active dampers (their corners undamped; any other damping stays in ``A``),
+        driven by ``n_road`` road velocities (m/s) and one force ``u_i`` per corner (N, up on the body
+        and down on the wheel, as :func:`quarter_car.actuated_state_space`). Leading axes: a batch of
+        cars (broadcast together).
+    outputs
+        Names of the ``p`` output rows (SI).
+    corners
+        The ``k`` corner names; ``""`` for a single unnamed corner (the quarter car).
+    body_velocity, wheel_velocity
+        ``(..., k, n)``: rows over the state giving each corner's vertical body velocity at the damper
+        and wheel velocity (m/s), the two velocities a law sees (:class:`Corner`).
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    outputs: tuple[str, ...]
+    corners: tuple[str, ...]
+    body_velocity: np.ndarray
+    wheel_velocity: np.ndarray
+
+    def __post_init__(self) -> None:
+        for name in ("A", "B", "C", "D", "body_velocity", "wheel_velocity"):
+            value = np.asarray(getattr(self, name), dtype=float)
+            if value.ndim < 2 or not np.all(np.isfinite(value)):
+                raise ValueError(f"LinearCar.{name} must be a finite matrix (batch axes first), got shape "
+                                 f"{value.shape}")
+            object.__setattr__(self, name, value)
+        object.__setattr__(self, "outputs", tuple(self.outputs))
+        object.__setattr__(self, "corners", tuple(self.corners))
+        n, k, p = self.A.shape[-1], len(self.corners), len(self.outputs)
+        m = self.B.shape[-1]
+        expected = {"A": (n, n), "B": (n, m), "C": (p, n), "D": (p, m), "body_velocity": (k, n),
+                    "wheel_velocity": (k, n)}
+        for name, shape in expected.items():
+            if getattr(self, name).shape[-2:] != shape:
+                raise ValueError(f"LinearCar.{name} must be {shape[0]}x{shape[1]} (n = {n} states, {p} "
+                                 f"outputs, {k} corners), got {getattr(self, name).shape[-2:]}")
+        if k < 1 or m <= k or len(set(self.corners)) != k or len(set(self.outputs)) != p:
+            raise ValueError(f"LinearCar needs distinct corner and output names and at least one road input "
+                             f"besides the {k} corner forces (B has {m} columns)")
+        np.broadcast_shapes(*(getattr(self, name).shape[:-2] for name in expected))  # one batch
+
+    @property
+    def n_states(self) -> int:
+        return int(self.A.shape[-1])
+
+    @property
+    def n_road(self) -> int:
+        """Number of road-velocity inputs (the first columns of ``B``, ``D``)."""
+        return int(self.B.shape[-1]) - len(self.corners)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """The batch shape of the cars."""
+        return np.broadcast_shapes(*(np.shape(m)[:-2] for m in (self.A, self.B, self.C, self.D,
+                                                                  self.body_velocity, self.wheel_velocity)))
+
+    @property
+    def relative_velocity(self) -> np.ndarray:
+        """``(..., k, n)``: ``v_rel = ẏ_body - ẏ_wheel`` at each corner, the damper's rate of extension."""
+        return self.body_velocity - self.wheel_velocity
+
+    @classmethod
+    def from_state_space(cls, A: Any, B: Any, C: Any, D: Any, *, states: Sequence[str],
+                         outputs: Sequence[str], corners: Sequence[str], wheel_states: Sequence[str],
+                         damper_outputs: Sequence[str]) -> LinearCar:
+        """A car of :mod:`workbench.models.sprung_body` (:func:`pitch_plane.actuated_state_space`,
+        :func:`full_car.actuated_state_space`, built with zero damping at the semi-active corners).
+
+        The wheel velocity of corner ``i`` is the state ``wheel_states[i]``; the body velocity at its
+        damper is that plus the damper velocity ``ṡ_i``, the output ``damper_outputs[i]`` (a row of
+        ``C`` with no feedthrough).
+
+        Examples
+        --------
+        >>> from workbench.models import pitch_plane
+        >>> car = LinearCar.from_state_space(
+        ...     *pitch_plane.actuated_state_space(690.0, 1222.0, 1.3, 1.5, 18e3, 22e3, 0.0, 0.0, 40.0, 45.0,
+        ...                                       2e5, 2e5), states=pitch_plane.STATES,
+        ...     outputs=pitch_plane.OUTPUTS, corners=("front", "rear"),
+        ...     wheel_states=("wheel_front_velocity", "wheel_rear_velocity"),
+        ...     damper_outputs=("damper_velocity_front", "damper_velocity_rear"))
+        >>> car.n_road, car.n_states
+        (2, 8)
+        """
+        A, B, C, D = (np.asarray(m, dtype=float) for m in (A, B, C, D))
+        states, outputs = tuple(states), tuple(outputs)
+        for name, names, allowed in (("wheel_states", wheel_states, states),
+                                     ("damper_outputs", damper_outputs, outputs)):
+            unknown = [s for s in names if s not in allowed]
+            if unknown or len(names) != len(corners):
+                raise ValueError(f"{name} must name one of {', '.join(allowed)} per corner, got "
+                                 f"{tuple(names)}")
+        rows = [outputs.index(o) for o in damper_outputs]
+        if np.any(D[..., rows, :] != 0):
+            raise ValueError(f"damper_outputs {tuple(damper_outputs)} must be state rows (no feedthrough)")
+        wheel = np.eye(A.shape[-1])[[states.index(s) for s in wheel_states]]
+        return cls(A, B, C, D, outputs, tuple(corners), wheel + C[..., rows, :],
+                   np.broadcast_to(wheel, C[..., rows, :].shape))
+
+
+#: Outputs of :func:`quarter_car_model`: body acceleration (m/s²), suspension deflection (m), dynamic
+#: tyre load (N): those of :func:`quarter_car.actuated_state_space`.
+QUARTER_CAR_OUTPUTS = quarter_car.OUTPUTS
+
+
+def quarter_car_model(ms: Any, mu: Any, ks: Any, kt: Any) -> LinearCar:
+    """The quarter car of :func:`quarter_car.actuated_state_space` without its damper, one unnamed
+    corner: body velocity ``ẏ2`` (state 3), wheel velocity ``ẏ1`` (state 2). Floats or arrays."""
+    ms, mu, ks, kt = _car(ms, mu, ks, kt)
+    A, B, C, D = (np.asarray(m, dtype=float) for m in quarter_car.actuated_state_space(ms, mu, ks, 0.0, kt))
+    eye = np.eye(_N_CAR)
+    return LinearCar(A, B, C, D, QUARTER_CAR_OUTPUTS, ("",), eye[None, 3], eye[None, 2])
+
+
+def _named(base: str, corner: str) -> str:
+    """The series or statistic ``base`` of one corner: ``base_corner`` (``base`` for an unnamed corner)."""
+    return f"{base}_{corner}" if corner else base
+
+
 # ----------------------------------------------------------------------------- simulation
 @dataclass(frozen=True)
 class _Linear:
-    """The exact ZOH discretisation of the linear part and the output rows of one batch of cars."""
+    """The exact ZOH discretisation of the linear part of one batch of cars and its output rows."""
 
-    phi: np.ndarray        # (..., 12, 12) or (12, 12)
-    gamma: np.ndarray      # (..., 12, 2) or (12, 2)
-    accel_row: np.ndarray  # (..., 4): body acceleration from the car states with damping c_min
-    wk_row: np.ndarray     # (8,)
+    phi: np.ndarray       # (..., m, m): car states (damping c_min at every corner), then 8 per Wk filter
+    gamma: np.ndarray     # (..., m, n_road + k): road velocities, then the forces beyond c_min
+    out: np.ndarray       # (..., p, n): the outputs from the car states with damping c_min
+    feed: np.ndarray      # (..., p, n_road + k): their feedthrough
+    relative: np.ndarray  # (..., k, n)
+    body: np.ndarray      # (..., k, n)
+    wheel: np.ndarray     # (..., k, n)
+    c_min: np.ndarray     # (..., k)
+    wk: tuple[str, ...]   # the Wk-weighted outputs, in state order
+    wk_row: np.ndarray    # (8,)
+    n: int
+    n_road: int
     shape: tuple[int, ...]
 
 
-def _linear(ms: Any, mu: Any, ks: Any, kt: Any, c_min: Any, dt: float) -> _Linear:
-    """``(Φ, Γ)`` of the car with damping ``c_min`` and the Wk filter in cascade (exact ZOH)."""
-    shape = np.broadcast_shapes(*(np.shape(p) for p in (ms, mu, ks, kt, c_min)))
+def _rows(x: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """``rows @ x`` over the last axis of ``x`` (``(..., n)``) for rows ``(..., r, n)``, broadcast."""
+    if rows.ndim == 2:
+        return x @ rows.T
+    return np.matmul(rows, x[..., None])[..., 0]
+
+
+def _linear(car: LinearCar, c_min: np.ndarray, wk: tuple[str, ...], dt: float) -> _Linear:
+    """``(Φ, Γ)`` of the car with damping ``c_min`` (``(..., k)``) and the Wk filters in cascade."""
+    unknown = [o for o in wk if o not in car.outputs]
+    if unknown:
+        raise ValueError(f"wk_outputs {unknown} are not outputs of the car; allowed: "
+                         f"{', '.join(car.outputs)}")
+    n, r, k = car.n_states, car.n_road, len(car.corners)
+    shape = np.broadcast_shapes(car.shape, c_min.shape[:-1])
     Af, Bf, Cf, _ = iso2631.wk_state_space()
-    phi = np.empty(shape + (12, 12))
-    gamma = np.empty(shape + (12, 2))
-    accel_row = np.empty(shape + (_N_CAR,))
-    params = np.broadcast_arrays(*(np.asarray(p, dtype=float) for p in (ms, mu, ks, kt, c_min)))
+    Af, Bf = np.asarray(Af, dtype=float), np.asarray(Bf, dtype=float)
+    m = n + 8 * len(wk)
+    relative = car.relative_velocity
+    # the damping c_min at every corner: u_i = -c_i v_rel_i in the force columns
+    damped = -(c_min[..., :, None] * relative)  # (..., k, n)
+    A = car.A + np.matmul(car.B[..., :, r:], damped)
+    out = car.C + np.matmul(car.D[..., :, r:], damped)
+    phi = np.empty(shape + (m, m))
+    gamma = np.empty(shape + (m, r + k))
+    A, B, out_b, D = (np.broadcast_to(a, shape + a.shape[-2:]) for a in (A, car.B, out, car.D))
+    rows = [car.outputs.index(o) for o in wk]
     for idx in np.ndindex(shape):
-        m_s, m_u, k_s, k_t, c = (float(p[idx]) for p in params)
-        A, B, C, D = (np.asarray(m, dtype=float)
-                      for m in quarter_car.actuated_state_space(m_s, m_u, k_s, c, k_t))
-        Aa = np.block([[A, np.zeros((_N_CAR, 8))], [Bf @ C[:1], Af]])
-        Ba = np.vstack([B, Bf @ D[:1]])
+        Aa, Ba = np.zeros((m, m)), np.zeros((m, r + k))
+        Aa[:n, :n], Ba[:n] = A[idx], B[idx]
+        for j, row in enumerate(rows):
+            s = slice(n + 8 * j, n + 8 * j + 8)
+            Aa[s, :n], Aa[s, s], Ba[s] = Bf @ out_b[idx][row:row + 1], Af, Bf @ D[idx][row:row + 1]
         phi[idx], gamma[idx] = ride.discretise(Aa, Ba, dt)
-        accel_row[idx] = C[0]
-    return _Linear(phi, gamma, accel_row, np.asarray(Cf[0], dtype=float), shape)
+    if not shape:  # one car: plain matrices (the fast path of _rows and the time loop)
+        phi, gamma = phi.reshape(m, m), gamma.reshape(m, r + k)
+    return _Linear(phi, gamma, out, car.D, relative, car.body_velocity, car.wheel_velocity, c_min, wk,
+                   np.asarray(Cf[0], dtype=float), n, r, shape)
 
 
-def _check_step(lin: _Linear, damper: SemiActiveDamper, dt: float) -> None:
-    """Refuse a step at which the held force of the stiffest damper setting is unstable."""
-    extra = np.asarray(damper.c_max, dtype=float) - np.asarray(damper.c_min, dtype=float)
+def _check_step(lin: _Linear, c_max: np.ndarray, dt: float) -> None:
+    """Refuse a step at which the held force of the stiffest damper setting (every corner at ``c_max``)
+    is unstable."""
+    extra = c_max - lin.c_min
     if not np.all(np.isfinite(extra)):
         return  # c_max = inf: no frozen setting to check (the law's demand bounds the force)
-    phi = lin.phi[..., :_N_CAR, :_N_CAR]
-    g = lin.gamma[..., :_N_CAR, 1]
-    loop = phi - extra[..., None, None] * g[..., :, None] * RELATIVE_VELOCITY
+    n, r = lin.n, lin.n_road
+    phi = lin.phi[..., :n, :n]
+    g = lin.gamma[..., :n, r:]  # (..., n, k)
+    loop = phi - np.matmul(g, extra[..., :, None] * lin.relative)
     radius = np.abs(np.linalg.eigvals(loop)).max()
-    if not radius < 1.0:
+    # 1 + rounding: a car's own undamped rigid mode (the warp of a full car, A's zero eigenvalue) stays at 1
+    if not radius < 1.0 + 1e-9:
         raise ValueError(f"dt = {dt:g} s is too large for c_max - c_min = {extra.max():g} N·s/m: the held "
                          f"damper force is unstable (spectral radius {radius:.3f}); reduce dt")
 
 
-def _steps(lin: _Linear, law: DamperLaw, damper: SemiActiveDamper,
+def check_step(car: LinearCar, damper: SemiActiveDamper | Sequence[SemiActiveDamper], dt: float) -> None:
+    """Refuse (``ValueError``, one line) a step ``dt`` at which the held force of the stiffest setting,
+    every corner at ``c_max``, is unstable: the check :func:`simulate_car` makes before it runs."""
+    _, dampers = _check_law(Passive(0.0), damper, len(car.corners))
+    dt = _time_step(dt)
+    _check_step(_linear(car, _stacked(dampers, "c_min"), (), dt), _stacked(dampers, "c_max"), dt)
+
+
+def road_seeds(seed: int, n: int) -> tuple[int, ...]:
+    """``n`` road seeds derived from a run's ``seed`` (``numpy.random.SeedSequence(seed)``): the same
+    ``seed`` gives the same roads, and the first ``m < n`` of them are those of ``road_seeds(seed, m)``."""
+    if not (isinstance(seed, int | np.integer) and seed >= 0 and isinstance(n, int | np.integer) and n >= 1):
+        raise ValueError(f"road_seeds needs a seed >= 0 and n >= 1, got {seed!r}, {n!r}")
+    return tuple(int(s) for s in np.random.SeedSequence(int(seed)).generate_state(int(n)))
+
+
+def _per_corner(value: Any, k: int, kind: type, what: str) -> tuple[Any, ...]:
+    """One ``kind`` per corner: a single one for every corner, or a sequence of ``k``."""
+    items = (value,) * k if isinstance(value, kind) else tuple(value) if isinstance(value, Sequence) else ()
+    if len(items) != k or not all(isinstance(v, kind) for v in items):
+        examples = " (Skyhook, Groundhook, ...)" if kind is DamperLaw else ""
+        raise ValueError(f"{what} must be a {kind.__name__}{examples} or one per corner ({k}), got "
+                         f"{type(value).__name__}")
+    return items
+
+
+def _check_law(law: Any, damper: Any,
+               k: int = 1) -> tuple[tuple[DamperLaw, ...], tuple[SemiActiveDamper, ...]]:
+    return _per_corner(law, k, DamperLaw, "law"), _per_corner(damper, k, SemiActiveDamper, "damper")
+
+
+def _stacked(dampers: Sequence[SemiActiveDamper], key: str) -> np.ndarray:
+    values = np.broadcast_arrays(*(np.asarray(getattr(d, key), dtype=float) for d in dampers))
+    return np.stack(values, axis=-1)
+
+
+def _steps(lin: _Linear, laws: Sequence[DamperLaw], dampers: Sequence[SemiActiveDamper],
            velocity: np.ndarray) -> Iterator[tuple[np.ndarray, np.ndarray]]:
-    """Time loop: yields chunks ``(X, c)`` of states at the start of each step ``(L, *batch, 12)`` and
-    damper coefficients ``(L, *batch)``, about 32 MB each. ``velocity`` is ``(N, *batch_road)``, time
-    first."""
-    zero = np.zeros(np.broadcast_shapes(lin.shape, velocity.shape[1:], np.shape(damper.c_min),
-                                        np.shape(damper.c_max)) + (12,))
-    probe, _ = law.force(Corner(zero[..., 3], zero[..., 2], zero), damper)
-    shape = np.broadcast_shapes(zero.shape[:-1], np.shape(probe))
-    x = np.zeros(shape + (12,))
-    c_min = damper.c_min
+    """Time loop: yields chunks ``(X, c)`` of states at the start of each step ``(L, *batch, m)`` and
+    damper coefficients ``(L, *batch, k)``, about 32 MB each. ``velocity`` is ``(N, *batch_road,
+    n_road)``, time first."""
+    m, r = lin.phi.shape[-1], lin.n_road
+    base = np.broadcast_shapes(lin.shape, velocity.shape[1:-1], lin.c_min.shape[:-1])
+    zero = np.zeros(base + (m,))
+    body, wheel = _rows(zero[..., :lin.n], lin.body), _rows(zero[..., :lin.n], lin.wheel)
+    probes = [law.force(Corner(body[..., i], wheel[..., i], zero), d)[0]
+              for i, (law, d) in enumerate(zip(laws, dampers, strict=True))]
+    shape = np.broadcast_shapes(base, *(np.shape(p) for p in probes))
+    x = np.zeros(shape + (m,))
     batched = lin.phi.ndim > 2
     phi_t = None if batched else lin.phi.T.copy()
-    g_road, g_force = lin.gamma[..., 0], lin.gamma[..., 1]
+    g_road, g_force = lin.gamma[..., :r], lin.gamma[..., r:]
+    g_road_t, g_force_t = (None, None) if batched else (g_road.T.copy(), g_force.T.copy())
     n = velocity.shape[0]
     chunk = max(1, min(2048, 4_000_000 // x.size))
     for start in range(0, n, chunk):
         L = min(chunk, n - start)
         X = np.empty((L,) + x.shape)
-        coefficient = np.empty((L,) + shape)
+        coefficient = np.empty((L,) + shape + (len(laws),))
         for j in range(L):
-            v = x[..., 3] - x[..., 2]
-            F, c = law.force(Corner(x[..., 3], x[..., 2], x), damper)
+            xc = x[..., :lin.n]
+            body, wheel = _rows(xc, lin.body), _rows(xc, lin.wheel)
             X[j] = x
-            coefficient[j] = c
-            u = F + c_min * v
+            u = np.empty(shape + (len(laws),))
+            for i, (law, d) in enumerate(zip(laws, dampers, strict=True)):
+                F, c = law.force(Corner(body[..., i], wheel[..., i], x), d)
+                coefficient[j, ..., i] = c
+                u[..., i] = F + lin.c_min[..., i] * (body[..., i] - wheel[..., i])
             w = velocity[start + j]
             if batched:
-                x = np.matmul(lin.phi, x[..., None])[..., 0] + w[..., None] * g_road + u[..., None] * g_force
+                x = (np.matmul(lin.phi, x[..., None]) + np.matmul(g_road, w[..., None])
+                     + np.matmul(g_force, u[..., None]))[..., 0]
             else:
-                x = x @ phi_t + w[..., None] * g_road + u[..., None] * g_force
+                x = x @ phi_t + w @ g_road_t + u @ g_force_t
         yield X, coefficient
 
 
-def _series(lin: _Linear, damper: SemiActiveDamper, kt: Any, ms: Any, X: np.ndarray,
-            coefficient: np.ndarray) -> dict[str, np.ndarray]:
-    """The :data:`SERIES` of a chunk (time first)."""
-    v = X[..., 3] - X[..., 2]
+def _series(lin: _Linear, car: LinearCar, X: np.ndarray, coefficient: np.ndarray,
+            velocity: np.ndarray) -> dict[str, np.ndarray]:
+    """The series of a chunk (time first): every output, its Wk-weighted value for :attr:`_Linear.wk`
+    (``<output>_wk``), and per corner the damper force, coefficient, absorbed power and relative
+    velocity (``force_<corner>``, ...)."""
+    xc = X[..., :lin.n]
+    v = _rows(xc, lin.relative)
     force = -coefficient * v
-    extra = force + damper.c_min * v
-    return {
-        "accel": np.sum(X[..., :_N_CAR] * lin.accel_row, axis=-1) + extra / ms,
-        "accel_wk": X[..., _N_CAR:] @ lin.wk_row,
-        "travel": X[..., 1],
-        "tyre_load": -kt * X[..., 0],
-        "force": force,
-        "coefficient": coefficient,
-        "power": coefficient * v**2,
-        "relative_velocity": v,
-    }
+    extra = force + lin.c_min * v
+    r = lin.n_road
+    # time first: the road's batch axes are the last batch axes of X
+    velocity = velocity.reshape(velocity.shape[:1] + (1,) * (X.ndim - velocity.ndim) + velocity.shape[1:])
+    y = _rows(xc, lin.out) + _rows(extra, lin.feed[..., :, r:]) + _rows(velocity, lin.feed[..., :, :r])
+    out = {name: y[..., i] for i, name in enumerate(car.outputs)}
+    for j, name in enumerate(lin.wk):
+        out[f"{name}_wk"] = X[..., lin.n + 8 * j:lin.n + 8 * j + 8] @ lin.wk_row
+    for i, corner in enumerate(car.corners):
+        out |= {_named("force", corner): force[..., i], _named("coefficient", corner): coefficient[..., i],
+                _named("power", corner): coefficient[..., i] * v[..., i] ** 2,
+                _named("relative_velocity", corner): v[..., i]}
+    return out
+
+
+@dataclass(frozen=True)
+class CarSimulation:
+    """Time series of :func:`simulate_car` at ``t = k dt``, ``k = 0 … N-1`` (batch axes lead, time last).
+
+    Attributes
+    ----------
+    t
+        Time (s), ``(N,)``.
+    series
+        Name → ``(..., N)``: every output of the car (SI), ``<output>_wk`` (ISO 2631-1 Wk weighted, of
+        the ``wk_outputs``), and per corner ``force_<corner>`` (damper force on the body, N),
+        ``coefficient_<corner>`` (N·s/m), ``power_<corner>`` (absorbed power ``c v_rel²``, W, Eq. 4.1)
+        and ``relative_velocity_<corner>`` (m/s); an unnamed corner drops the suffix.
+    """
+
+    t: np.ndarray
+    series: dict[str, np.ndarray]
+
+
+def _road_velocity(car: LinearCar, road_velocity: Any) -> np.ndarray:
+    w = np.asarray(road_velocity, dtype=float)
+    if w.ndim < 2 or w.shape[-1] != car.n_road or w.shape[-2] < 1 or not np.all(np.isfinite(w)):
+        raise ValueError(f"road_velocity must be a finite array of shape (..., N, {car.n_road}), N >= 1, "
+                         f"got {w.shape}")
+    return w
+
+
+def simulate_car(car: LinearCar, law: DamperLaw | Sequence[DamperLaw],
+                 damper: SemiActiveDamper | Sequence[SemiActiveDamper], road_velocity: Any, dt: float, *,
+                 wk_outputs: Sequence[str] = ()) -> CarSimulation:
+    """A linear car with a semi-active damper at each corner, driven by road velocities held over each step.
+
+    The linear part is the car with the damping ``c_min`` at every corner and the ISO 2631-1 Wk filter
+    on each of ``wk_outputs``, discretised exactly (zero-order hold); the force beyond ``c_min``,
+    ``u_i = F_i + c_min,i v_rel,i``, is held over each step, ``F_i`` from the state at its start
+    (module docstring: first order in ``dt``, exact when ``c_min = c_max``).
+
+    Parameters
+    ----------
+    car
+        The car without its semi-active dampers (:class:`LinearCar`).
+    law, damper
+        One for every corner, or a sequence of one per corner (:attr:`LinearCar.corners` order).
+    road_velocity
+        ``(..., N, n_road)`` road velocities (m/s), constant over step ``k``; leading axes a batch (e.g.
+        seeds). Starts from rest.
+    dt
+        Step (s).
+    wk_outputs
+        Outputs to weight by ISO 2631-1 Wk (series ``<output>_wk``).
+
+    Returns
+    -------
+    CarSimulation
+        Every batch axis of the car, the dampers, the laws' parameters and the road, broadcast, then time.
+
+    Raises
+    ------
+    ValueError
+        A law or damper that is not one (or one per corner), a non-finite road of the wrong shape, a bad
+        ``dt`` or one at which the held force of the ``c_max`` setting is unstable, an unknown Wk output.
+    """
+    laws, dampers = _check_law(law, damper, len(car.corners))
+    dt = _time_step(dt)
+    w = _road_velocity(car, road_velocity)
+    lin = _linear(car, _stacked(dampers, "c_min"), tuple(wk_outputs), dt)
+    _check_step(lin, _stacked(dampers, "c_max"), dt)
+    time_first = np.moveaxis(w, -2, 0)
+    chunks, done = [], 0
+    for X, c in _steps(lin, laws, dampers, time_first):
+        chunks.append(_series(lin, car, X, c, time_first[done:done + len(c)]))
+        done += len(c)
+    series = {key: np.moveaxis(np.concatenate([ch[key] for ch in chunks]), 0, -1) for key in chunks[0]}
+    return CarSimulation(np.arange(w.shape[-2]) * dt, series)
 
 
 @dataclass(frozen=True)
@@ -453,16 +779,11 @@ def _time_step(dt: float) -> float:
     return float(dt)
 
 
-def _check_law(law: DamperLaw, damper: SemiActiveDamper) -> None:
-    if not isinstance(law, DamperLaw):
-        raise ValueError(f"law must be a DamperLaw (Skyhook, Groundhook, ...), got {type(law).__name__}")
-    if not isinstance(damper, SemiActiveDamper):
-        raise ValueError(f"damper must be a SemiActiveDamper, got {type(damper).__name__}")
-
-
 def simulate(ms: Any, mu: Any, ks: Any, kt: Any, law: DamperLaw, damper: SemiActiveDamper,
              road_velocity: np.ndarray, dt: float) -> SemiActiveSimulation:
     """Quarter car with a semi-active damper driven by road velocity held over each step.
+
+    :func:`simulate_car` on :func:`quarter_car_model` with the Wk filter on body acceleration.
 
     Parameters
     ----------
@@ -490,20 +811,15 @@ def simulate(ms: Any, mu: Any, ks: Any, kt: Any, law: DamperLaw, damper: SemiAct
         Non-positive car parameters, a non-finite road, a bad ``dt`` or one at which the
         held force of the ``c_max`` setting is unstable.
     """
-    ms, mu, ks, kt = _car(ms, mu, ks, kt)
-    _check_law(law, damper)
+    car = quarter_car_model(ms, mu, ks, kt)
     dt = _time_step(dt)
     w = np.asarray(road_velocity, dtype=float)
     if w.ndim < 1 or w.shape[-1] < 1 or not np.all(np.isfinite(w)):
         raise ValueError(f"road_velocity must be a finite array of shape (..., N), N >= 1, got {w.shape}")
-    lin = _linear(ms, mu, ks, kt, damper.c_min, dt)
-    _check_step(lin, damper, dt)
-    chunks = [_series(lin, damper, kt, ms, X, c)
-              for X, c in _steps(lin, law, damper, np.moveaxis(w, -1, 0))]
-    out = {key: np.moveaxis(np.concatenate([ch[key] for ch in chunks]), 0, -1) for key in SERIES}
+    s = simulate_car(car, law, damper, w[..., None], dt, wk_outputs=("accel",)).series
     n = w.shape[-1]
     elevation = np.concatenate([np.zeros(w.shape[:-1] + (1,)), np.cumsum(w[..., :-1] * dt, axis=-1)], axis=-1)
-    return SemiActiveSimulation(np.arange(n) * dt, elevation, **out)
+    return SemiActiveSimulation(np.arange(n) * dt, elevation, **{key: s[key] for key in SERIES})
 
 
 def bump_response(ms: Any, mu: Any, ks: Any, kt: Any, law: DamperLaw, damper: SemiActiveDamper, *,
@@ -534,6 +850,33 @@ def bump_response(ms: Any, mu: Any, ks: Any, kt: Any, law: DamperLaw, damper: Se
     n = int(round(duration / dt))
     z = road.bump(speed * (np.arange(n + 1) * dt - lead), height, length)
     return simulate(ms, mu, ks, kt, law, damper, np.diff(z) / dt, dt)
+
+
+def delay_steps(delays: Sequence[float], dt: float) -> tuple[int, ...]:
+    """Each delay (s, >= 0) as a whole number of steps ``dt``; ``ValueError`` (one line) if one is not."""
+    out = []
+    for tau in delays:
+        lag = round(float(tau) / dt) if np.isfinite(tau) and tau >= 0 else -1
+        if lag < 0 or abs(lag * dt - tau) > 1e-9 * max(tau, dt):
+            raise ValueError(f"a road delay of {tau!r} s is not a whole number of steps dt = {dt:g} s; "
+                             "choose dt dividing every delay (the rear wheel's L / V)")
+        out.append(int(lag))
+    return tuple(out)
+
+
+def delayed(velocity: np.ndarray, lags: Sequence[int], periodic: bool) -> np.ndarray:
+    """``(..., N)`` road velocity of the first wheel → ``(..., N, len(lags))``: input ``j`` is the same
+    road ``lags[j]`` steps later, wrapped round a periodic road or zero before the start."""
+    n = velocity.shape[-1]
+    k = np.arange(n)
+    cols = []
+    for lag in lags:
+        if periodic:
+            cols.append(velocity[..., (k - lag) % n])
+        else:
+            before = np.zeros(velocity.shape[:-1] + (min(lag, n),))
+            cols.append(np.concatenate([before, velocity[..., :n - lag]], axis=-1))
+    return np.stack(cols, axis=-1)
 
 
 # ------------------------------------------------------------------------------ random road
@@ -596,59 +939,92 @@ def _seeds(seeds: Sequence[int]) -> tuple[int, ...]:
     return tuple(int(s) for s in seeds)
 
 
-def random_ride(ms: Any, mu: Any, ks: Any, kt: Any, law: DamperLaw, damper: SemiActiveDamper, *,
-                road_class: str, speed: float, seeds: Sequence[int], duration: float = 30.0,
-                dt: float = 1e-3, settle: float = 5.0,
-                band: tuple[float, float] = (0.01, 10.0)) -> RandomRide:
-    """RMS ride responses and mean damper power on ISO 8608 roads, with Monte-Carlo errors.
+def random_ride_car(car: LinearCar, law: DamperLaw | Sequence[DamperLaw],
+                    damper: SemiActiveDamper | Sequence[SemiActiveDamper], *, road_class: str, speed: float,
+                    seeds: Sequence[int], delays: Sequence[float] | None = None, duration: float = 30.0,
+                    dt: float = 1e-3, settle: float = 5.0, band: tuple[float, float] = (0.01, 10.0),
+                    wk_outputs: Sequence[str] = ()) -> RandomRide:
+    """RMS responses and mean damper powers of a linear car on ISO 8608 roads, with Monte-Carlo errors.
 
-    Each seed's road (:func:`iso8608_road_velocity`) is periodic with period ``duration``;
-    the car runs ``settle`` seconds of it (the end of the period, wrapped) and then one
-    whole period, over which the statistics are taken — so the start transient is gone
-    and every frequency line of the road counts exactly once.
+    Each seed's road (:func:`iso8608_road_velocity`) is periodic with period ``duration``; road input
+    ``j`` of the car sees it ``delays[j]`` seconds later (a wheel ``x`` metres behind the first at
+    ``x / V``; each delay a whole number of steps, so the rear road is exactly the front one). The
+    car runs ``settle`` seconds of it (the end of the period, wrapped) and then one whole period, over
+    which the statistics are taken — so the start transient is gone and every frequency line of the
+    road counts exactly once.
 
-    Batching: the seeds are the last batch axis; parameters (car, damper, law) broadcast
-    against it, so candidates go on a leading axis as columns, e.g. ``Skyhook(c_sky=c[:,
-    None])`` with ``c`` of shape ``(P,)`` gives statistics of shape ``(P, n_seeds)``.
+    Parameters
+    ----------
+    car, law, damper
+        As :func:`simulate_car`.
+    delays
+        Per road input (s, >= 0); default all zero.
+    wk_outputs
+        Outputs whose ISO 2631-1 Wk-weighted RMS is wanted (``<output>_wk_rms``).
 
     Returns
     -------
     RandomRide
-        Per-seed values, mean and standard error of :data:`RMS_KEYS` (m/s², m/s², m, N, N, W).
+        Keys ``<output>_rms`` for every output of the car and ``<output>_wk_rms``, and per corner
+        ``force_<corner>_rms`` (N) and ``damper_power_<corner>`` (W; an unnamed corner drops the suffix).
 
     Notes
     -----
-    The synthesis of :func:`road.synthesize` fixes the amplitude of every frequency line
-    and randomises only its phase, so for a *linear* car the mean square over one period
-    does not depend on the seed (the standard error of the passive car is rounding
-    error); the spread across seeds of a semi-active car comes from its nonlinearity.
-    The mean square differs from the white-velocity value of :func:`ride.random_rms` by
-    what lies outside ``speed * band`` (Hz).
+    Batching: the seeds are the last batch axis; parameters (car, dampers, laws) broadcast against it,
+    so candidates go on a leading axis as columns, e.g. ``Skyhook(c_sky=c[:, None])`` with ``c`` of
+    shape ``(P,)`` gives statistics of shape ``(P, n_seeds)``. The synthesis of :func:`road.synthesize`
+    fixes the amplitude of every frequency line and randomises only its phase, so for a *linear* car
+    the mean square over one period does not depend on the seed (the standard error of the passive car
+    is rounding error); the spread across seeds of a semi-active car comes from its nonlinearity. The
+    mean square differs from the white-velocity value by what lies outside ``speed * band`` (Hz).
     """
-    ms, mu, ks, kt = _car(ms, mu, ks, kt)
-    _check_law(law, damper)
+    laws, dampers = _check_law(law, damper, len(car.corners))
     dt = _time_step(dt)
     settle = _parameter(settle, "settle")
     seeds = _seeds(seeds)
+    lags = delay_steps((0.0,) * car.n_road if delays is None else tuple(delays), dt)
+    if len(lags) != car.n_road:
+        raise ValueError(f"delays must give one delay per road input ({car.n_road}), got {len(lags)}")
     w = iso8608_road_velocity(road_class, speed, seeds, duration=duration, dt=dt, band=band)
     n = w.shape[1]
     lead = int(round(settle / dt))
-    wrapped = w[:, np.arange(-lead, n) % n]  # the period's last `lead` steps, then the whole period
-    lin = _linear(ms, mu, ks, kt, damper.c_min, dt)
-    _check_step(lin, damper, dt)
-    sums: dict[str, Any] = dict.fromkeys((*_SQUARED, "power"), 0.0)
+    # the period's last `lead` steps, then the whole period
+    roads = delayed(w, lags, periodic=True)[:, np.arange(-lead, n) % n]
+    lin = _linear(car, _stacked(dampers, "c_min"), tuple(wk_outputs), dt)
+    _check_step(lin, _stacked(dampers, "c_max"), dt)
+    squared = (*car.outputs, *(f"{o}_wk" for o in lin.wk), *(_named("force", c) for c in car.corners))
+    powers = tuple(_named("power", c) for c in car.corners)
+    sums: dict[str, Any] = dict.fromkeys((*squared, *powers), 0.0)
     done = 0
-    for X, c in _steps(lin, law, damper, wrapped.T):
+    time_first = np.moveaxis(roads, 1, 0)
+    for X, c in _steps(lin, laws, dampers, time_first):
         keep = slice(max(lead - done, 0), None)
+        series = _series(lin, car, X[keep], c[keep], time_first[done:done + len(c)][keep])
         done += len(c)
-        series = _series(lin, damper, kt, ms, X[keep], c[keep])
         for key in sums:
-            sums[key] = sums[key] + np.sum(series[key] if key == "power" else series[key] ** 2, axis=0)
-    rms = {f"{key}_rms": np.sqrt(sums[key] / n) for key in _SQUARED}
-    rms["damper_power"] = sums["power"] / n
+            sums[key] = sums[key] + np.sum(series[key] if key in powers else series[key] ** 2, axis=0)
+    rms = {f"{key}_rms": np.sqrt(sums[key] / n) for key in squared}
+    rms |= {_named("damper_power", c): sums[p] / n for c, p in zip(car.corners, powers, strict=True)}
     count = len(seeds)
     with np.errstate(invalid="ignore", divide="ignore"):
         se = {k: np.std(v, axis=-1, ddof=1) / np.sqrt(count) if count > 1 else np.full(v.shape[:-1], np.nan)
               for k, v in rms.items()}
     return RandomRide(rms, {k: np.mean(v, axis=-1) for k, v in rms.items()}, se, seeds, str(road_class),
                       float(speed), float(duration), dt, float(settle), (float(band[0]), float(band[1])))
+
+
+def random_ride(ms: Any, mu: Any, ks: Any, kt: Any, law: DamperLaw, damper: SemiActiveDamper, *,
+                road_class: str, speed: float, seeds: Sequence[int], duration: float = 30.0,
+                dt: float = 1e-3, settle: float = 5.0,
+                band: tuple[float, float] = (0.01, 10.0)) -> RandomRide:
+    """RMS ride responses and mean damper power of the quarter car on ISO 8608 roads, with Monte-Carlo
+    errors: :func:`random_ride_car` on :func:`quarter_car_model` with the Wk filter on body acceleration.
+
+    Returns
+    -------
+    RandomRide
+        Per-seed values, mean and standard error of :data:`RMS_KEYS` (m/s², m/s², m, N, N, W).
+    """
+    car = quarter_car_model(ms, mu, ks, kt)
+    return random_ride_car(car, law, damper, road_class=road_class, speed=speed, seeds=seeds,
+                           duration=duration, dt=dt, settle=settle, band=band, wk_outputs=("accel",))

@@ -33,6 +33,7 @@ if TYPE_CHECKING:  # python-control is imported when a design is set up, not whe
     from workbench.control.fixed_structure import FixedStructure
     from workbench.control.mpc import DiscreteModel
     from workbench.control.stationary import LinearPlant
+    from workbench.models.semi_active import LinearCar
     from workbench.result import ControllerRecord, Design, Result
 
 Sense = Literal["min", "max"]
@@ -313,6 +314,44 @@ class Family:
         return {o.name: o for o in cls.outputs}[name]
 
 
+@dataclass(frozen=True)
+class SemiActiveModel:
+    """What a family declares for semi-active damper designs (:meth:`ControlSetup.semi_active_model`).
+
+    Attributes
+    ----------
+    car
+        The car without its semi-active dampers (:class:`workbench.models.semi_active.LinearCar`: their
+        corners undamped), on the road inputs the family drives it with.
+    damping
+        The family's passive damping at each corner (N·s/m): the ``passive`` law's coefficient and the
+        damper range a design preset leaves unset.
+    optimal_plant
+        The car's stochastic model for the clipped-optimal law (a
+        :class:`workbench.control.stationary.LinearPlant`): its first ``car.n_states`` states are the
+        car's (any further states model the road, e.g. a delay), its controls the corner forces (the
+        whole damper force), its named outputs those a preset's ``output_weights`` weight.
+    delays
+        Delay of each road input of ``car`` behind the first (s): a step ``dt`` of the simulation
+        must divide every one.
+    """
+
+    car: LinearCar
+    damping: tuple[float, ...]
+    optimal_plant: LinearPlant
+    delays: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        k = len(self.car.corners)
+        object.__setattr__(self, "damping", tuple(float(c) for c in self.damping))
+        object.__setattr__(self, "delays", tuple(float(d) for d in self.delays))
+        if (len(self.damping), len(self.delays)) != (k, self.car.n_road) or \
+                self.optimal_plant.Bu.shape[1] != k or self.optimal_plant.n_states < self.car.n_states:
+            raise ValueError(f"a semi-active model of {k} corners and {self.car.n_road} road inputs needs "
+                             "one damping per corner, one delay per road input and a plant with the car's "
+                             "states first and one control per corner")
+
+
 @dataclass(frozen=True, kw_only=True)
 class ControlSetup:
     """What a controller design of a control problem needs, declared by its family.
@@ -391,6 +430,12 @@ class ControlSetup:
         measured disturbance an MPC may preview (``E0``, ``E1``, ``F``). A family
         that offers it measures the MPC in its ``finish`` (``Design.mpc``).
         """
+        return None
+
+    def semi_active_model(self) -> SemiActiveModel | None:
+        """The car a semi-active damper design runs on (:class:`SemiActiveModel`), or ``None`` if the
+        family offers none. A family that offers it measures the design in its ``finish``
+        (``Design.semi_active``, :meth:`ControlFamily.measure_semi_active`)."""
         return None
 
 
@@ -488,6 +533,13 @@ class ControlFamily(Family):
         offers :meth:`ControlSetup.mpc_model` needs it."""
         raise ValueError(f"{self.name} measures no MPC designs")
 
+    def measure_semi_active(self, setup: ControlSetup, design: Design) -> tuple[dict[str, Any], Design]:
+        """The outputs of a semi-active design (``design.semi_active``), measured by simulation on the
+        design's seeds, and the design with its responses; ``ValueError`` (one line) for a design this
+        family cannot run. Only a family whose setup offers :meth:`ControlSetup.semi_active_model`
+        needs it."""
+        raise ValueError(f"{self.name} measures no semi-active designs")
+
     def finish(self, problem: Problem, result: Result) -> Result:
         """Measure a finished run's controller — synthesised by a design solver, or the fixed structure
         at the tuned gains — with the per-design metrics; a design run (no decision variables) also gets
@@ -503,9 +555,13 @@ class ControlFamily(Family):
         if result.design is not None and result.design.controller is not None:
             metrics, result.design = self.measure_controller(setup, result.design)
             result.outputs = {**metrics, **result.outputs} if result.x else metrics
-        elif result.design is not None and result.design.mpc is not None:
+        elif result.design is not None and (result.design.mpc is not None
+                                            or result.design.semi_active is not None):
             try:
-                result.outputs, result.design = self.measure_mpc(setup, result.design, result.seed)
+                if result.design.mpc is not None:
+                    result.outputs, result.design = self.measure_mpc(setup, result.design, result.seed)
+                else:
+                    result.outputs, result.design = self.measure_semi_active(setup, result.design)
             except ValueError as exc:
                 result.status, result.message = "failed", str(exc)
                 return result

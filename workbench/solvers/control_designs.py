@@ -1,4 +1,4 @@
-"""Controller designs as solvers: H∞, μ (D–K), LQG, MPC and the passive baseline.
+"""Controller designs as solvers: H∞, μ (D–K), LQG, MPC, semi-active dampers and the passive baseline.
 
 A design solver does not tune decision variables: it builds a controller for
 whatever control problem it is given, from what the family declares in its
@@ -12,7 +12,15 @@ once (the first seed). LQG uses the family's white-noise-driven plant
 (:meth:`ControlSetup.mpc_model`); their presets weight and constrain those
 plants' outputs by name (table options), checked against the family before the
 study runs. An MPC is not LTI: its Design carries the set-up
-(:class:`~workbench.control.mpc.MpcDesign`) and the family simulates it.
+(:class:`~workbench.control.mpc.MpcDesign`) and the family simulates it. Nor is a
+semi-active damper: ``semi_active`` reads the family's car
+(:meth:`ControlSetup.semi_active_model`), its Design carries the law, the damper
+range and the Monte-Carlo seeds (:class:`~workbench.result.SemiActiveDesign`), and
+the family simulates it (``measure_semi_active``). Its clipped-optimal law clips the
+LQR force of the model's stochastic plant restricted to the car's states: the
+plant's other states (a road delay) are driven by the road alone, so the block of
+the LQR gain on the car's states is the LQR of the car alone (the Riccati equation
+is block triangular); the rest would be a preview of the road the damper cannot use.
 
 A family may let a design preset choose some of its parameters for the design
 (:attr:`ControlFamily.design_parameters`: the suspension's blend ``beta``, so
@@ -31,8 +39,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from workbench import __version__
+from workbench.models.semi_active import LAW_NAMES
 from workbench.problems.base import ControlFamily, ControlSetup, Problem
-from workbench.result import Design, Result, VerifiedNorm
+from workbench.result import Design, Result, SemiActiveDesign, VerifiedNorm
 from workbench.solvers.base import Option, SolverPreset, TableOption, register, resolve_options
 
 if TYPE_CHECKING:  # python-control is imported when a design runs, not when the CLI starts
@@ -418,3 +427,109 @@ def run_mpc(problem: Problem, preset: SolverPreset, seed: int) -> Result:
     setup, model = _mpc_model(problem, options)
     design = _mpc_design(problem, setup, model, options)
     return design_result(problem, preset, seed, Design("mpc", mpc=design), n_evaluations=1)
+
+
+# ------------------------------------------------------------- semi-active
+SEMI_ACTIVE_OPTIONS = {
+    "law": Option("skyhook", "the law at every corner", choices=LAW_NAMES),
+    "gain": Option(None, "the law's coefficient at every corner, N·s/m: c_sky (skyhook), c_ground "
+                   "(groundhook), the gain of hybrid, c of passive (passive: by default the family's "
+                   "damping)", kind=float, minimum=0.0),
+    "alpha": Option(None, "hybrid: the skyhook share α (1: skyhook, 0: groundhook)", kind=float, minimum=0.0,
+                    maximum=1.0),
+    "c_min": Option(None, "smallest damper coefficient at every corner, N·s/m (default: the family's damping "
+                    "at each corner)", kind=float, minimum=0.0),
+    "c_max": Option(None, "largest damper coefficient at every corner, N·s/m (default: the family's damping "
+                    "at each corner)", kind=float, minimum=0.0),
+    "output_weights": TableOption("clipped_optimal: weights m_i of the LQR cost J = Σ m_i E[z_i²] whose "
+                                  "full-state force the damper clips, by output of the family's semi-active "
+                                  "plant (unnamed: 0)", WEIGHT),
+    "duration": Option(30.0, "period of each synthesised ISO 8608 road, over which the statistics are "
+                       "taken, s", minimum=1.0, maximum=600.0),
+    "settle": Option(5.0, "time run before the measured period, s", minimum=0.0, maximum=60.0),
+    "dt": Option(1e-3, "simulation step, s (the held damper force: first-order error; it must divide the "
+                 "family's road delays)", minimum=1e-5, maximum=0.01),
+    "n_seeds": Option(8, "number of synthesised roads (Monte Carlo), their seeds derived from the run's seed "
+                      "and stored in the design", minimum=2, maximum=256),
+}
+_GAIN_LAWS = ("passive", "skyhook", "groundhook", "hybrid")
+
+
+def check_semi_active_options(options: dict[str, Any], budget: int) -> None:
+    """The rules between options (ValueError, one line): each law's own parameters and no others,
+    ``c_min <= c_max``."""
+    law = options["law"]
+    needs = {"gain": law in ("skyhook", "groundhook", "hybrid"), "alpha": law == "hybrid",
+             "output_weights": law == "clipped_optimal"}
+    allowed = {**needs, "gain": law in _GAIN_LAWS}
+    given = {"gain": options["gain"] is not None, "alpha": options["alpha"] is not None,
+             "output_weights": bool(options["output_weights"])}
+    for name in needs:
+        if needs[name] and not given[name]:
+            raise ValueError(f"semi_active option {name!r} is needed by law = {law!r}")
+        if given[name] and not allowed[name]:
+            raise ValueError(f"semi_active option {name!r} is not used by law = {law!r}; leave it out")
+    if None not in (options["c_min"], options["c_max"]) and options["c_min"] > options["c_max"]:
+        raise ValueError(f"semi_active options c_min = {options['c_min']:g} > c_max = {options['c_max']:g}; "
+                         "need c_min <= c_max")
+
+
+def _semi_active(problem: Problem, options: Mapping[str, Any],
+                 seed: int) -> tuple[SemiActiveDesign, dict[str, Any]]:
+    """The preset's design on the family's :meth:`ControlSetup.semi_active_model` (refused, ValueError
+    one line, if it offers none), and what it reports. Clipped optimal: the LQR of the model's optimal
+    plant, restricted to the car's states (this module's docstring)."""
+    from workbench.models.semi_active import check_step, delay_steps, road_seeds
+
+    setup = _setup(problem, "semi_active")
+    model = setup.semi_active_model()
+    if model is None:
+        raise ValueError(f"semi_active needs a car with semi-active corners; problem family "
+                         f"{problem.family.name!r} declares none")
+    k, law = len(model.car.corners), options["law"]
+
+    def every(option: str) -> tuple[float, ...]:
+        value = options[option]
+        return model.damping if value is None else (float(value),) * k
+
+    gains = every("gain") if law in _GAIN_LAWS else ()
+    state_gain, reported = (), {}
+    if law == "clipped_optimal":
+        from workbench.control.lqg import lqr_design
+
+        plant = model.optimal_plant
+        _names("semi_active", "output_weights", options["output_weights"], plant.outputs,
+               f"an output of {problem.family.name}'s semi-active plant")
+        lqr = lqr_design(plant, options["output_weights"])
+        state_gain = tuple(map(tuple, lqr.gain[:, :model.car.n_states]))
+        reported = {"lqr_cost": lqr.cost, "lqr_states_dropped": plant.n_states - model.car.n_states}
+    c_min, c_max = every("c_min"), every("c_max")
+    bad = [c for c, lo, hi in zip(model.car.corners, c_min, c_max, strict=True) if lo > hi]
+    if bad:
+        raise ValueError(f"semi_active: c_min > c_max at corner {', '.join(bad)} (the unset bound is the "
+                         "family's damping there); set both c_min and c_max")
+    design = SemiActiveDesign(law, model.car.corners, c_min, c_max, gains, options["alpha"], state_gain,
+                              options["dt"], options["duration"], options["settle"],
+                              road_seeds(seed, options["n_seeds"]))
+    delay_steps(model.delays, design.dt)
+    check_step(model.car, design.dampers(), design.dt)
+    return design, reported
+
+
+def check_semi_active(problem: Problem, options: dict[str, Any]) -> None:
+    """Refuse, before the study runs, a family with no semi-active model, weights on names that are not
+    outputs of its plant, a damper range that is empty at some corner, or a step that does not divide
+    the road delays or makes the stiffest held damper force unstable (ValueError, one line). Cheap: one
+    Riccati equation (clipped optimal) and one matrix exponential."""
+    _semi_active(problem, options, 0)
+
+
+@register("semi_active", "Semi-active dampers (passive, skyhook, on-off skyhook, groundhook, hybrid, clipped "
+          "optimal) at every corner of the family's car, measured by the family's simulation: Monte Carlo "
+          "on synthesised roads (seeds stored) and the bump", options=SEMI_ACTIVE_OPTIONS, kind="design",
+          consistent=check_semi_active_options, precheck=check_semi_active)
+def run_semi_active(problem: Problem, preset: SolverPreset, seed: int) -> Result:
+    options = resolve_options(preset)
+    design, reported = _semi_active(problem, options, seed)
+    return design_result(problem, preset, seed, Design("semi_active", semi_active=design, reported=reported),
+                         n_evaluations=1)

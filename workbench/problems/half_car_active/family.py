@@ -18,15 +18,26 @@ generic design solvers (:mod:`workbench.solvers.control_designs`: ``passive``, `
 - the nominal weighted H∞ norm and μ upper bounds (real sprung-mass and pitch-inertia blocks,
   complex performance block) over frequency.
 
-Not offered (yet): an MPC design, and semi-active (skyhook, clipped-optimal) rows, which need
-:mod:`workbench.models.semi_active` on two corners.
+Two kinds of design are not LTI and are measured by simulation, in the same output names:
+
+- **semi-active dampers** (the design solver ``semi_active`` on :meth:`HalfCarSetup.semi_active_model`:
+  the car without its two dampers, a semi-active damper per axle; :meth:`HalfCarActive.measure_semi_active`):
+  the RMS values are the mean over the design's seeds of a Monte Carlo on synthesised ISO 8608 roads
+  (:func:`workbench.models.semi_active.random_ride_car`, the rear wheel on the front's road exactly
+  ``L / V`` later), the bump peaks on the same bump and grid as the LTI designs. The force columns
+  are then the damper's whole force (an active design's are the actuator's, beside the passive damper);
+- **MPC** (the design solver ``mpc`` on :meth:`HalfCarSetup.mpc_model`, :mod:`.mpc`;
+  :meth:`HalfCarActive.measure_mpc`): the bump, and the first :data:`MPC_ROADS` of the same synthesised
+  roads the semi-active designs are measured on (the run's seed).
+
+Neither has an H∞ norm, μ or poles: those outputs are undefined (empty in the table).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import astuple, dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -42,6 +53,7 @@ from workbench.problems.base import (
     Output,
     Parameter,
     Problem,
+    SemiActiveModel,
     names_parser,
     weight_parser,
 )
@@ -50,6 +62,7 @@ from workbench.result import Design, MuCurve, SampledResponse
 if TYPE_CHECKING:  # python-control is imported when a model runs, not when the CLI starts
     import control
 
+    from workbench.control.mpc import DiscreteModel
     from workbench.control.stationary import LinearPlant
     from workbench.control.uncertainty import UncertainPlant
     from workbench.problems.half_car_active.plant import HalfCar, HalfCarWeights
@@ -66,6 +79,12 @@ MU_OMEGA = np.logspace(-1, 3, 120)  # rad/s
 MU_UPPER = "balanced"  # the balanced D-scaling bound, real blocks covered as complex scalars
 BUMP_STEP = 5e-4  # s: the largest step of the bump simulation (it is shortened to divide L / V)
 BUMP_SETTLE = 3.0  # s of simulation after the rear wheel leaves the bump
+#: The MPC's random roads: how many of the run's road seeds (those of a semi-active design with the same
+#: run seed), their period and the run before it (s), and the largest step of the simulation (s).
+MPC_ROADS = 2
+MPC_ROAD_SECONDS = 30.0
+MPC_ROAD_SETTLE = 5.0
+MPC_ROAD_STEP = 1e-3
 
 
 def _road_class(text: Any) -> str:
@@ -112,6 +131,7 @@ class HalfCarSetup(ControlSetup):
 
     car: HalfCar
     speed: float
+    road_class: str
     weights: HalfCarWeights
     spread_mass: float
     spread_inertia: float
@@ -131,6 +151,39 @@ class HalfCarSetup(ControlSetup):
         from workbench.problems.half_car_active.plant import stochastic_plant
 
         return stochastic_plant(self.car, self.speed, self.weights, self.pade_order)
+
+    @property
+    def delay(self) -> float:
+        """The rear wheel's delay behind the front one, ``L / V`` (s)."""
+        return self.car.wheelbase / self.speed
+
+    def semi_active_model(self) -> SemiActiveModel:
+        """The car without its dampers, a semi-active corner per axle: the pitch plane on the front and
+        rear road velocities (the rear ``L / V`` later), the spec's damping as the passive one, and for
+        the clipped-optimal law the stochastic plant of the undamped car (its car states first, then the
+        Padé delay's)."""
+        from workbench.models import pitch_plane
+        from workbench.models.semi_active import LinearCar
+        from workbench.problems.half_car_active.plant import stochastic_plant
+
+        undamped = replace(self.car, csf=0.0, csr=0.0)
+        car = LinearCar.from_state_space(*pitch_plane.actuated_state_space(*astuple(undamped)),
+                                         states=pitch_plane.STATES, outputs=pitch_plane.OUTPUTS,
+                                         corners=("front", "rear"),
+                                         wheel_states=("wheel_front_velocity", "wheel_rear_velocity"),
+                                         damper_outputs=("damper_velocity_front", "damper_velocity_rear"))
+        return SemiActiveModel(car, (self.car.csf, self.car.csr),
+                               stochastic_plant(undamped, self.speed, self.weights, self.pade_order),
+                               (0.0, self.delay))
+
+    def mpc_model(self, dt: float) -> DiscreteModel:
+        """The full-state prediction model at ``dt`` (:func:`.mpc.prediction_model`): outputs
+        :data:`.mpc.MODEL_OUTPUTS` (SI), inputs the two forces (N). ``ValueError`` (one line) for a ``dt``
+        the family cannot simulate: no step of at most :data:`BUMP_STEP` divides both ``dt`` and ``L / V``."""
+        from workbench.problems.half_car_active.mpc import grid, prediction_model
+
+        grid(dt, self.delay, BUMP_STEP)
+        return prediction_model(self.car, dt)
 
 
 def _rms_outputs() -> tuple[Output, ...]:
@@ -233,7 +286,7 @@ class HalfCarActive(ControlFamily):
                             nmeas=len(w.measurements), ncon=len(CONTROLS), measurements=w.measurements,
                             controls=CONTROLS, design_values=self.design_values(problem, design),
                             hinf_output="hinf_norm", mpc_preview=False, car=the_car, speed=float(v["speed"]),
-                            weights=w, spread_mass=float(v["spread_mass"]),
+                            road_class=str(v["road_class"]), weights=w, spread_mass=float(v["spread_mass"]),
                             spread_inertia=float(v["spread_inertia"]), pade_order=order,
                             bump_height=float(v["bump_height"]), bump_length=float(v["bump_length"]))
 
@@ -241,6 +294,14 @@ class HalfCarActive(ControlFamily):
         """RMS, bump peaks, H∞ norm and μ of the design, with its μ curve and bump response."""
         metrics, mu, response = design_metrics(setup, design.controller.system())
         return metrics, replace(design, mu=mu, time_response=response)
+
+    def measure_semi_active(self, setup: HalfCarSetup, design: Design) -> tuple[dict[str, Any], Design]:
+        """A semi-active design measured by simulation (:func:`semi_active_metrics`)."""
+        return semi_active_metrics(setup, design)
+
+    def measure_mpc(self, setup: HalfCarSetup, design: Design, seed: int) -> tuple[dict[str, Any], Design]:
+        """An MPC design measured by simulation (:func:`mpc_metrics`)."""
+        return mpc_metrics(setup, design, seed)
 
     def design_section(self, problem: Problem, results: Any) -> DesignSection | None:
         """The designs side by side: the table, the bump responses and μ_RP over frequency."""
@@ -281,7 +342,11 @@ DESIGN_COLUMNS = tuple(Column(key, heading, unit) for key, heading, unit in (
 DESIGN_INTRO = ("The best run of each solver on one loop: exact RMS on the ISO 8608 road (the rear wheel on "
                 "the front's road through the design plant's Padé delay), peaks over a cosine bump simulated "
                 "with the exact delay, the nominal weighted H∞ norm and μ with the sprung mass and pitch "
-                "inertia uncertain (< 1: the performance holds for the whole set).")
+                "inertia uncertain (< 1: the performance holds for the whole set). The semi-active dampers "
+                "and the MPC are not LTI: their RMS values are means over simulated synthesised roads (the "
+                "rear wheel exactly L / V behind; seeds and standard errors in each run's design record), "
+                "and they have no H∞ norm or μ (—). The force columns are the actuator's force beside the "
+                "passive damper, or the semi-active damper's whole force.")
 
 
 def _mu(setup: HalfCarSetup, k: control.StateSpace) -> tuple[dict[str, float], MuCurve | None]:
@@ -317,25 +382,132 @@ def stationary_rms(setup: HalfCarSetup, matrices: Sequence[np.ndarray]) -> tuple
     return abscissa, {o.name: float(rms[names.get(o.name[:-4], o.name[:-4])]) for o in _rms_outputs()}
 
 
+def bump_road(setup: HalfCarSetup, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Times ``(N,)`` and road velocities ``(N, 2)`` (front, rear) of the cosine bump on the grid ``dt``
+    (which divides ``L / V``): the front wheel meets it at ``t = 0``, the rear one exactly ``L / V`` later;
+    each step holds its mean velocity, so the road displacement is exact at the samples."""
+    from workbench.models import road
+    from workbench.models.semi_active import delay_steps, delayed
+
+    lag = delay_steps((setup.delay,), dt)[0]
+    n = lag + math.ceil((setup.bump_length / setup.speed + BUMP_SETTLE) / dt) + 1
+    t = dt * np.arange(n + 1)
+    height = np.asarray(road.bump(setup.speed * t, setup.bump_height, setup.bump_length), dtype=float)
+    return t[:-1], delayed(np.diff(height) / dt, (0, lag), periodic=False)
+
+
+def bump_step(setup: HalfCarSetup) -> float:
+    """The step of every bump simulation: the largest ``L / V / lag`` not above :data:`BUMP_STEP`."""
+    return setup.delay / max(1, math.ceil(setup.delay / BUMP_STEP))
+
+
 def bump_response(setup: HalfCarSetup, matrices: Sequence[np.ndarray]) -> SampledResponse:
     """The closed loop over the cosine bump, the rear road exactly ``L / V`` behind the front
     (module docstring): signals :data:`BUMP_SIGNALS`."""
     from workbench.control.stationary import closed_loop_matrices
-    from workbench.models import ride, road
+    from workbench.models import ride
     from workbench.problems.half_car_active.plant import road_plant
 
     lp = road_plant(setup.car, setup.measurements)
     Acl, Bcl, Ccl = closed_loop_matrices(lp, *matrices)
-    tau = setup.car.wheelbase / setup.speed
-    lag = max(1, math.ceil(tau / BUMP_STEP))
-    dt = tau / lag
-    n = lag + math.ceil((setup.bump_length / setup.speed + BUMP_SETTLE) / dt) + 1
-    t = dt * np.arange(n + 1)
-    height = np.asarray(road.bump(setup.speed * t, setup.bump_height, setup.bump_length), dtype=float)
-    front = np.diff(height) / dt  # the step's mean velocity: the displacement exact at the samples
-    rear = np.concatenate([np.zeros(lag), front[:-lag]])
-    y = ride.lsim(Acl, Bcl, Ccl, np.zeros((Ccl.shape[0], 2)), np.column_stack([front, rear]), dt)
-    return SampledResponse(t[:-1], {name: y[:, lp.outputs.index(name)] for name in BUMP_SIGNALS})
+    dt = bump_step(setup)
+    t, w = bump_road(setup, dt)
+    y = ride.lsim(Acl, Bcl, Ccl, np.zeros((Ccl.shape[0], 2)), w, dt)
+    return SampledResponse(t, {name: y[:, lp.outputs.index(name)] for name in BUMP_SIGNALS})
+
+
+#: The simulated series each family RMS output is (``seat_wk``: the Wk-weighted seat acceleration) and
+#: each bump signal (``effort_*``: the force of the actuator or damper).
+_SERIES = {"seat_wk": "seat_accel_wk", "effort_front": "force_front", "effort_rear": "force_rear"}
+
+
+def _not_lti(outputs: Mapping[str, float]) -> dict[str, float]:
+    """Every family output: ``outputs``, NaN for the LTI ones (poles, H∞ norm, μ) and any other."""
+    return {o.name: float(outputs.get(o.name, math.nan)) for o in HalfCarActive.outputs}
+
+
+def _peaks(signals: Mapping[str, np.ndarray]) -> dict[str, float]:
+    return {f"bump_{name}_peak": float(np.max(np.abs(signals[name]))) for name in BUMP_SIGNALS}
+
+
+def semi_active_metrics(setup: HalfCarSetup, design: Design) -> tuple[dict[str, float], Design]:
+    """The outputs of a semi-active design (``design.semi_active``), measured by simulation, and the
+    design with its bump response and Monte-Carlo statistics.
+
+    RMS values: the mean over the design's seeds of :func:`~workbench.models.semi_active.random_ride_car`
+    (one road period after ``settle``, the spec's road class and speed, the rear road ``L / V`` behind
+    the front); their standard errors and the mean damper powers go to ``reported``. Bump peaks: the
+    bump of the LTI designs on the same grid (:func:`bump_road`). The LTI outputs are undefined."""
+    from workbench.models.semi_active import random_ride_car, simulate_car
+
+    record = design.semi_active
+    model = setup.semi_active_model()
+    if record.corners != model.car.corners:
+        raise ValueError(f"a semi-active design for corners {record.corners} on a car with corners "
+                         f"{model.car.corners}")
+    laws, dampers = record.laws(), record.dampers()
+    ride = random_ride_car(model.car, laws, dampers, road_class=setup.road_class, speed=setup.speed,
+                           seeds=record.seeds, delays=model.delays, duration=record.duration, dt=record.dt,
+                           settle=record.settle, wk_outputs=("seat_accel",))
+    keys = {o.name: f"{_SERIES.get(o.name[:-4], o.name[:-4])}_rms" for o in _rms_outputs()}
+    outputs = {name: float(ride.mean[key]) for name, key in keys.items()}
+    dt = bump_step(setup)
+    t, w = bump_road(setup, dt)
+    series = simulate_car(model.car, laws, dampers, w, dt).series
+    signals = {name: series[_SERIES.get(name, name)] for name in BUMP_SIGNALS}
+    outputs |= _peaks(signals)
+    reported = {**design.reported, "rms_by": f"Monte Carlo: {len(record.seeds)} synthesised class "
+                f"{setup.road_class} roads of {record.duration:g} s (seeds stored), dt = {record.dt:g} s",
+                "standard_error": {name: float(ride.standard_error[key]) for name, key in keys.items()},
+                "damper_power": {c: float(ride.mean[f"damper_power_{c}"]) for c in model.car.corners}}
+    return _not_lti(outputs), replace(design, time_response=SampledResponse(t, signals), reported=reported)
+
+
+def mpc_metrics(setup: HalfCarSetup, design: Design, seed: int) -> tuple[dict[str, float], Design]:
+    """The outputs of an MPC design (``design.mpc``), measured by simulation (:mod:`.mpc`), and the
+    design with its bump response and simulation statistics.
+
+    Bump peaks: the bump of the LTI designs (:func:`bump_road`, on a grid that divides the MPC interval
+    and ``L / V``). RMS values: the mean over the first :data:`MPC_ROADS` road seeds of the run's seed
+    (:func:`~workbench.models.semi_active.road_seeds`: the roads of a semi-active design of the same run
+    seed), one period of :data:`MPC_ROAD_SECONDS` after :data:`MPC_ROAD_SETTLE`, the Wk filter applied to
+    the simulated seat acceleration. The LTI outputs are undefined."""
+    from workbench.models import iso2631, ride
+    from workbench.models.semi_active import delay_steps, delayed, iso8608_road_velocity, road_seeds
+    from workbench.problems.half_car_active.mpc import grid, simulate_mpc
+
+    mpc = design.mpc
+    h = mpc.dt / grid(mpc.dt, setup.delay, BUMP_STEP)
+    t, w = bump_road(setup, h)
+    bump = simulate_mpc(mpc, setup.car, w, h)
+    h_road = mpc.dt / grid(mpc.dt, setup.delay, MPC_ROAD_STEP)
+    seeds = road_seeds(seed, MPC_ROADS)
+    front = iso8608_road_velocity(setup.road_class, setup.speed, seeds, duration=MPC_ROAD_SECONDS, dt=h_road)
+    n, lead = front.shape[1], int(round(MPC_ROAD_SETTLE / h_road))
+    roads = delayed(front, delay_steps((0.0, setup.delay), h_road), periodic=True)[:, np.arange(-lead, n) % n]
+    runs = [simulate_mpc(mpc, setup.car, r, h_road) for r in roads]
+    Af, Bf, Cf, Df = iso2631.wk_state_space()
+    values: dict[str, list[float]] = {o.name: [] for o in _rms_outputs()}
+    for run in runs:
+        signals = {**run.signals, "seat_accel_wk": ride.lsim(Af, Bf, Cf, Df, run.signals["seat_accel"],
+                                                             h_road)[:, 0],
+                   "force_front": run.signals["effort_front"], "force_rear": run.signals["effort_rear"]}
+        for name in values:
+            key = _SERIES.get(name[:-4], name[:-4])
+            values[name].append(float(np.sqrt(np.mean(signals[key][lead:] ** 2))))
+    outputs = {name: float(np.mean(v)) for name, v in values.items()} | _peaks(bump.signals)
+    every = (bump, *runs)
+    reported = {**design.reported, "road_seeds": list(seeds),
+                "rms_by": f"simulation of {len(seeds)} synthesised class {setup.road_class} roads of "
+                          f"{MPC_ROAD_SECONDS:g} s (seeds stored) after {MPC_ROAD_SETTLE:g} s, step "
+                          f"{h_road:g} s",
+                "standard_error": {name: float(np.std(v, ddof=1) / np.sqrt(len(v)))
+                                   for name, v in values.items()},
+                "median_step_ms": 1e3 * float(np.median(np.concatenate([r.step_time for r in every]))),
+                "mpc_steps": int(sum(r.step_time.size for r in every)),
+                "osqp_failures": int(sum(r.failures for r in every))}
+    response = SampledResponse(bump.t, {name: bump.signals[name] for name in BUMP_SIGNALS})
+    return _not_lti(outputs), replace(design, time_response=response, reported=reported)
 
 
 def design_metrics(setup: HalfCarSetup, controller: control.LTI
