@@ -42,7 +42,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from workbench.figures import Column, Curve, DesignRow, DesignSection, LinePlot
+from workbench.figures import Column, DesignSection
 from workbench.problems.base import (
     NON_NEGATIVE,
     POSITIVE,
@@ -57,6 +57,7 @@ from workbench.problems.base import (
     names_parser,
     weight_parser,
 )
+from workbench.problems.design_section import design_colors, design_rows, mu_metrics, mu_plot, response_plots
 from workbench.result import Design, MuCurve, SampledResponse
 
 if TYPE_CHECKING:  # python-control is imported when a model runs, not when the CLI starts
@@ -308,28 +309,15 @@ class HalfCarActive(ControlFamily):
         best = self.best_designs(problem, results)
         if not best:
             return None
-        rows = [DesignRow(solver, {c.key: r.outputs.get(c.key) for c in DESIGN_COLUMNS})
-                for solver, r in best.items()]
-        colors = {s: f"C{i % 10}" for i, s in enumerate(best)}
-        figures = []
-        responses = {s: r.design.time_response for s, r in best.items()
-                     if r.design is not None and r.design.time_response is not None}
-        for signal, unit in (("heave_accel", "m/s²"), ("pitch_accel", "rad/s²"), ("travel_front", "m"),
-                             ("travel_rear", "m")):
-            if responses:
-                figures.append(LinePlot(f"{signal.replace('_', ' ')} over the bump (front wheel at t = 0, "
-                                        "the rear one L / V later)",
-                                        {s: Curve(r.t, r.signals[signal]) for s, r in responses.items()},
-                                        xlabel="time (s)", ylabel=f"{signal} ({unit})", xscale="linear",
-                                        yscale="linear", colors=colors))
-        curves = {s: Curve(r.design.mu.omega, r.design.mu.rp_upper)
-                  for s, r in best.items() if r.design is not None and r.design.mu is not None}
-        if curves:
-            figures.append(LinePlot("Robust performance μ (balanced D-scaling upper bound; sprung mass and "
-                                    "pitch inertia real blocks, complex performance block) over frequency",
-                                    curves, xlabel="frequency (rad/s)", ylabel="μ (RP)", yscale="linear",
-                                    colors=colors))
-        return DesignSection(DESIGN_INTRO, DESIGN_COLUMNS, tuple(rows), tuple(figures))
+        colors = design_colors(best)
+        figures = response_plots(best, (("heave_accel", "m/s²"), ("pitch_accel", "rad/s²"),
+                                        ("travel_front", "m"), ("travel_rear", "m")),
+                                 "{signal} over the bump (front wheel at t = 0, the rear one L / V later)",
+                                 colors)
+        mu = mu_plot(best, "Robust performance μ (balanced D-scaling upper bound; sprung mass and pitch "
+                           "inertia real blocks, complex performance block) over frequency", colors)
+        return DesignSection(DESIGN_INTRO, DESIGN_COLUMNS, design_rows(best, DESIGN_COLUMNS),
+                             tuple(figures) + ((mu,) if mu else ()))
 
 
 DESIGN_COLUMNS = tuple(Column(key, heading, unit) for key, heading, unit in (
@@ -347,23 +335,6 @@ DESIGN_INTRO = ("The best run of each solver on one loop: exact RMS on the ISO 8
                 "rear wheel exactly L / V behind; seeds and standard errors in each run's design record), "
                 "and they have no H∞ norm or μ (—). The force columns are the actuator's force beside the "
                 "passive damper, or the semi-active damper's whole force.")
-
-
-def _mu(setup: HalfCarSetup, k: control.StateSpace) -> tuple[dict[str, float], MuCurve | None]:
-    from workbench.control.hinf import lower_lft
-    from workbench.control.norms import is_stable
-    from workbench.control.robust import frequency_response, mu_bounds
-
-    uncertain = setup.uncertain_plant()
-    loop = lower_lft(uncertain.plant, k, uncertain.nmeas, uncertain.ncon)
-    if not is_stable(loop):
-        return {"mu_rs_peak": math.inf, "mu_rp_peak": math.inf}, None
-    M = frequency_response(loop, MU_OMEGA)
-    n = uncertain.structure.n_unc
-    rs = mu_bounds(M[:, :n, :n], uncertain.structure.rs_blocks(), MU_UPPER, with_lower=False)[0]
-    rp = mu_bounds(M, uncertain.structure.rp_blocks(), MU_UPPER, with_lower=False)[0]
-    return {"mu_rs_peak": float(np.max(rs)), "mu_rp_peak": float(np.max(rp))}, MuCurve(MU_OMEGA, rs_upper=rs,
-                                                                                         rp_upper=rp)
 
 
 def stationary_rms(setup: HalfCarSetup, matrices: Sequence[np.ndarray]) -> tuple[float, dict[str, float]]:
@@ -528,7 +499,7 @@ def design_metrics(setup: HalfCarSetup, controller: control.LTI
     if abscissa >= 0:
         return out, None, None
     out["hinf_norm"] = hinf_norm(lower_lft(setup.plant, k, setup.nmeas, setup.ncon)).norm
-    mu, curve = _mu(setup, k)
+    mu, curve = mu_metrics(setup.uncertain_plant(), k, MU_OMEGA, MU_UPPER)
     out.update(mu)
     response = bump_response(setup, matrices)
     out.update({f"bump_{name}_peak": float(np.max(np.abs(response.signals[name]))) for name in BUMP_SIGNALS})
