@@ -23,7 +23,8 @@ import numpy as np
 
 from workbench.messages import shown
 
-__all__ = ["MAX_DEPTH", "MAX_LENGTH", "MAX_ORDER", "parse_transfer_function", "parse_weight"]
+__all__ = ["MAX_DEPTH", "MAX_LENGTH", "MAX_ORDER", "check_weight", "parse_transfer_function", "parse_weight",
+           "weight_of"]
 
 #: Longest text accepted, characters.
 MAX_LENGTH = 200
@@ -169,6 +170,14 @@ def check_weight(w: control.TransferFunction, name: str) -> control.StateSpace:
     return control.ss(control.tf(num if num.size else [0.0], den))
 
 
+def weight_of(text: str, name: str = "weight") -> control.TransferFunction:
+    """The proper, stable transfer function ``text`` states (:func:`parse_transfer_function`, then
+    :func:`check_weight`); ``ValueError`` (one line naming ``name``) otherwise."""
+    tf = parse_transfer_function(text)
+    check_weight(tf, name)
+    return tf
+
+
 def parse_weight(text: str, name: str = "weight") -> str:
     """Check that ``text`` states a proper, stable transfer function; return it unchanged.
 
@@ -178,5 +187,5 @@ def parse_weight(text: str, name: str = "weight") -> str:
         If it is not a rational function of ``s`` (see :func:`parse_transfer_function`),
         or is improper or unstable.
     """
-    check_weight(parse_transfer_function(text), name)
+    weight_of(text, name)
     return str(text)

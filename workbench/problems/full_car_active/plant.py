@@ -56,7 +56,7 @@ import numpy as np
 
 from workbench.control.stationary import LinearPlant
 from workbench.control.uncertainty import UncertainBlock, UncertainPlant, UncertaintyStructure
-from workbench.control.weights import check_weight, parse_transfer_function
+from workbench.control.weights import weight_of
 from workbench.models import full_car, road_tracks
 from workbench.models.spectral import PADE_MAX_ORDER, pade_delay
 
@@ -250,12 +250,6 @@ def road_model(road: RoadModel, split: WarpSplit) -> control.StateSpace:
     return control.ss(sys.A, sys.B, sys.C, sys.D, inputs=list(EXOGENOUS), outputs=list(ROAD_OUTPUTS))
 
 
-def _parse(text: str, name: str) -> control.TransferFunction:
-    tf = parse_transfer_function(text)
-    check_weight(tf, name)
-    return tf
-
-
 @dataclass(frozen=True)
 class FullCarWeights:
     """The design weights (python-control transfer functions, proper and stable) and noise sizes.
@@ -301,10 +295,10 @@ class FullCarWeights:
         if unknown or not noise:
             raise ValueError(f"unknown measurement {', '.join(unknown) or '(none given)'}; allowed: "
                              f"{', '.join(MEASUREMENT_NAMES)}")
-        return cls(heave=_parse(heave, "heave_weight"), pitch=_parse(pitch, "pitch_weight"),
-                   roll=_parse(roll, "roll_weight"), travel_limit=float(travel_limit),
+        return cls(heave=weight_of(heave, "heave_weight"), pitch=weight_of(pitch, "pitch_weight"),
+                   roll=weight_of(roll, "roll_weight"), travel_limit=float(travel_limit),
                    tyre_loads=(float(tyre_loads[0]), float(tyre_loads[1])),
-                   effort=_parse(effort_shape, "effort_weight") / float(max_force),
+                   effort=weight_of(effort_shape, "effort_weight") / float(max_force),
                    noise={k: float(v) for k, v in noise.items()})
 
     @property

@@ -40,7 +40,7 @@ import numpy as np
 
 from workbench.control.stationary import LinearPlant
 from workbench.control.uncertainty import UncertainBlock, UncertainPlant, UncertaintyStructure
-from workbench.control.weights import check_weight, parse_transfer_function
+from workbench.control.weights import weight_of
 from workbench.models import pitch_plane
 from workbench.models.spectral import PADE_MAX_ORDER, pade_delay
 from workbench.models.vehicle import GRAVITY
@@ -102,12 +102,6 @@ class HalfCar:
         return (GRAVITY * (self.ms * self.b / L + self.muf), GRAVITY * (self.ms * self.a / L + self.mur))
 
 
-def _parse(text: str, name: str) -> control.TransferFunction:
-    tf = parse_transfer_function(text)
-    check_weight(tf, name)
-    return tf
-
-
 @dataclass(frozen=True)
 class HalfCarWeights:
     """The design weights (python-control transfer functions, proper and stable) and noise sizes.
@@ -156,9 +150,9 @@ class HalfCarWeights:
         if unknown or not noise:
             raise ValueError(f"unknown measurement {', '.join(unknown) or '(none given)'}; allowed: "
                              f"{', '.join(MEASUREMENT_NAMES)}")
-        return cls(heave=_parse(heave, "heave_weight"), pitch=_parse(pitch, "pitch_weight"),
+        return cls(heave=weight_of(heave, "heave_weight"), pitch=weight_of(pitch, "pitch_weight"),
                    travel_limit=float(travel_limit), tyre_loads=(float(tyre_loads[0]), float(tyre_loads[1])),
-                   effort=_parse(effort_shape, "effort_weight") / float(max_force),
+                   effort=weight_of(effort_shape, "effort_weight") / float(max_force),
                    road_intensity=float(road_intensity), noise={k: float(v) for k, v in noise.items()})
 
     @property
