@@ -217,7 +217,7 @@ def test_figures_are_the_quarter_car_response_and_the_velocity_form_psd(problem)
     np.testing.assert_allclose(psd, direct, rtol=1e-9)  # two realisations, same H: round-off
 
     plots = problem.family.figures(problem, {**problem.baseline(), "damping_front": 1800.0})
-    assert [list(p.curves) for p in plots] == [["baseline", "optimised"]] * 4
+    assert [list(p.curves) for p in plots[:4]] == [["baseline", "optimised"]] * 4  # then the power sweeps
     first = plots[0].curves["baseline"]
     np.testing.assert_allclose(first.y, fr.seat_psd(v, 10.0, first.x))
 

@@ -12,7 +12,7 @@ from workbench.solvers import ALGORITHMS, SolverFailure, SolverPreset, register,
 from workbench.solvers.base import is_numerical_failure
 
 SMALL = {"pymoo.ga": {"pop_size": 20}, "pymoo.de": {"pop_size": 20}, "pymoo.pso": {"pop_size": 20},
-         "pymoo.nsga2": {"pop_size": 20}, "casadi.ipopt": {"starts": 3},
+         "pymoo.nsga2": {"pop_size": 20}, "pymoo.nsga3": {"pop_size": 20}, "casadi.ipopt": {"starts": 3},
          "scipy.slsqp": {"starts": 3}, "workbench.ica": {"countries": 20, "decades": 1000},
          "workbench.gapso": {"pop_size": 20}}
 
@@ -25,18 +25,22 @@ def test_every_registered_algorithm_is_covered_here():
     # designs and the CoG estimator serve one family each and are tested in tests/problems
     assert {name for name, a in ALGORITHMS.items() if a.kind not in ("design", "estimator")} == set(SMALL)
     assert {name for name, a in ALGORITHMS.items() if a.multi_objective} == {
-        "pymoo.nsga2", "casadi.ipopt"}
+        "pymoo.nsga2", "pymoo.nsga3", "casadi.ipopt"}
 
 
 def test_every_algorithm_has_the_kind_it_is():
     assert {name for name, a in ALGORITHMS.items() if a.kind == "gradient"} == {"casadi.ipopt", "scipy.slsqp"}
     assert {name for name, a in ALGORITHMS.items() if a.kind == "design"} == {
-        "passive", "hinf", "musyn", "lqg", "mpc"}
+        "passive", "hinf", "musyn", "lqg", "mpc", "semi_active"}
     assert {name for name, a in ALGORITHMS.items() if a.kind == "estimator"} == {"cog.wls"}
     assert all(name == a.name for name, a in ALGORITHMS.items())
 
 
-CASES = [(a, "circle") for a in sorted(SMALL)] + [
+#: Algorithms that need two or more objectives (their precheck refuses one).
+SEVERAL_OBJECTIVES = {"pymoo.nsga3"}
+#: Algorithms that take a single-objective problem.
+SINGLE = sorted(set(SMALL) - SEVERAL_OBJECTIVES)
+CASES = [(a, "circle") for a in SINGLE] + [
     (a, "biobjective") for a in sorted(SMALL) if ALGORITHMS[a].multi_objective]
 
 
@@ -52,7 +56,7 @@ def test_same_seed_same_result_bit_for_bit(request, algorithm, problem_name):
         assert (c.x, c.pareto, c.history) != (a.x, a.pareto, a.history)
 
 
-@pytest.mark.parametrize("algorithm", sorted(SMALL))
+@pytest.mark.parametrize("algorithm", SINGLE)
 def test_a_model_that_returns_nan_crashes_no_solver(sqrt_problem, algorithm):
     # (√x - 1)² + y² is NaN for x < 0, a third of the box; the optimum is (1, 0)
     r = solve(sqrt_problem, small(algorithm, budget=1000), 0)
@@ -78,7 +82,7 @@ def test_infeasible_problem_reports_the_least_infeasible_point(impossible, algor
     assert r.constraints["s"]["value"] < 10
 
 
-@pytest.mark.parametrize("algorithm", sorted(SMALL))
+@pytest.mark.parametrize("algorithm", SINGLE)
 def test_history_conventions(circle, algorithm):
     r = solve(circle, small(algorithm), 0)
     evaluations = [e for e, _ in r.history]
@@ -93,6 +97,12 @@ def test_history_conventions(circle, algorithm):
 def test_single_objective_solver_refuses_two_objectives(biobjective):
     with pytest.raises(ValueError, match="single-objective"):
         solve(biobjective, small("pymoo.ga"), 0)
+
+
+@pytest.mark.parametrize("algorithm", sorted(SEVERAL_OBJECTIVES))
+def test_a_several_objective_solver_refuses_one_before_it_runs(circle, algorithm):
+    with pytest.raises(ValueError, match="two or more objectives"):
+        ALGORITHMS[algorithm].precheck(circle, SMALL[algorithm])
 
 
 # ----------------------------------------------------- failures: numerical ones are results, bugs raise

@@ -13,6 +13,15 @@ The book gives no full-car data; the default car is the passenger car of Ikenaga
 Davis (2000), "Active suspension control of ground vehicle based on a full-vehicle model", Proc.
 American Control Conference, 4019–4024, without anti-roll bars, and the seat point (the driver of a
 left-hand-drive car) is an assumption.
+
+Every damper is a regenerative electromagnetic one (``workbench.models.energy``: a permanent-magnet
+motor on a ball screw into its coil and a load resistance; Karnopp 1989; Gupta, Mulcahy & Wang 2006;
+Zuo & Zhang 2013), one motor and screw at all four corners, optionally beside a passive viscous part
+``c_p`` per axle. The harvester supplies the rest of the damping the corner asks for,
+``c_eq = c − c_p``: its load is set to ``R_L = R_c (c_sc / c_eq − 1)``, with ``c_sc = (k_e r)² / (η_m R_c)``
+the short-circuit damping (``R_L = 0``). So the ride is the passive car's whatever the harvester, and
+the harvested power is ``η_m c_eq E[v²] (1 − c_eq / c_sc)`` per corner. A corner that asks for more
+than ``c_p + c_sc`` (``R_L < 0``), or for no more than ``c_p``, is outside the model's domain.
 """
 
 from __future__ import annotations
@@ -26,10 +35,11 @@ import numpy as np
 
 from workbench.figures import LinePlot, curves_of
 from workbench.models import backend as bk
-from workbench.models import full_car, iso2631, road_tracks, spectral
+from workbench.models import energy, full_car, iso2631, road_tracks, spectral
 from workbench.models.vehicle import GRAVITY
 from workbench.problems import speed_sweep
-from workbench.problems.base import NON_NEGATIVE, POSITIVE, Family, Output, Parameter, Problem
+from workbench.problems.base import NON_NEGATIVE, POSITIVE, DomainCheck, Family, Output, Parameter, Problem
+from workbench.problems.regenerative_suspension import EFFICIENCY
 
 #: The grid: 7-point Gauss–Legendre rules on 8 panels per decade from 0.05 Hz to 1 kHz, plus one node
 #: for the band below it (PSDs rising like ω²: travel ≈ m ω ṙ / k_s and tyre load ≈ m ω ṙ while the
@@ -55,6 +65,8 @@ ROWS = tuple(row for _, row in _SEAT_AXES) + _CORNER_ROWS + ("pitch_to_axles", "
 _INDEX = {name: i for i, name in enumerate(ROWS)}
 # parameters that set the road input (delay L / V, coherence across the track): fixed data of the grid
 _ROAD_GEOMETRY = ("cog_to_front_axle", "cog_to_rear_axle", "front_track", "rear_track")
+#: The damper-power figure's speed sweep (m/s): :meth:`FullCarRide.figures`.
+FIGURE_SPEEDS = np.linspace(5.0, 60.0, 23)
 
 
 # ----------------------------------------------------------------------- fixed grid data
@@ -161,12 +173,65 @@ def static_corner_loads(values: Mapping[str, Any]) -> tuple[Any, Any]:
     return front + GRAVITY * values["unsprung_mass_front"], rear + GRAVITY * values["unsprung_mass_rear"]
 
 
+def _circuit(values: Mapping[str, Any]) -> tuple[Any, Any, Any, Any]:
+    """``(k_e, r, R_c, η_m)`` of the corners' harvester (one motor and screw at all four corners)."""
+    return (values["motor_constant"], energy.ball_screw_ratio(values["screw_lead"]),
+            values["coil_resistance"], values["mechanical_efficiency"])
+
+
+def short_circuit_damping(values: Mapping[str, Any]) -> Any:
+    """The most damping the harvester gives, ``c_sc = (k_e r)² / (η_m R_c)`` at ``R_L = 0`` (N s/m)."""
+    k_e, ratio, r_c, eta = _circuit(values)
+    return energy.regenerative_damping(k_e, ratio, r_c, 0.0, eta)
+
+
+def harvester_damping(values: Mapping[str, Any], axle: str) -> Any:
+    """What the harvester of a corner of ``axle`` (``"front"``, ``"rear"``) supplies: ``c_eq = c − c_p``."""
+    return values[f"damping_{axle}"] - values[f"passive_damping_{axle}"]
+
+
+def load_resistance(values: Mapping[str, Any], axle: str) -> Any:
+    """The load ``R_L`` (Ω) at which the harvester of ``axle`` gives ``c_eq``: ``c_eq = (k_e r)² / (η_m (R_c +
+    R_L))`` solved, ``R_L = R_c (c_sc / c_eq − 1)``; negative where the corner asks for more than ``c_sc``."""
+    return values["coil_resistance"] * (short_circuit_damping(values) / harvester_damping(values, axle) - 1.0)
+
+
+def _in_circuit(values: Mapping[str, Any]) -> tuple[dict[str, Any], Any]:
+    """Each axle's ``R_L`` for the circuit (NumPy points with ``R_L < 0`` or ``c_eq <= 0`` set to ``R_c``,
+    which :func:`energy.regenerative_powers` accepts) and the mask of the points left as they were
+    (``True``: all)."""
+    loads, kept = {}, True
+    for axle in ("front", "rear"):
+        r_l = load_resistance(values, axle)
+        if not bk.is_symbolic(r_l):
+            ok = (np.asarray(r_l) >= 0.0) & (np.asarray(harvester_damping(values, axle)) > 0.0)
+            r_l, kept = np.where(ok, r_l, values["coil_resistance"]), kept & ok
+        loads[axle] = r_l
+    return loads, kept
+
+
+def corner_powers(values: Mapping[str, Any], var: Any, loads: Mapping[str, Any]) -> dict[str, Any]:
+    """Mean powers (W) of one axle's two corners from the variances ``var`` of one speed: ``damper_<axle>``
+    ``Σ c E[v²]`` (Eq. 4.1–4.2, harvester and passive part) and ``load_<axle>``, the electrical power into the
+    loads ``R_L = loads[axle]`` (:func:`energy.regenerative_powers`)."""
+    k_e, ratio, r_c, eta = _circuit(values)
+    out = {}
+    for axle in ("front", "rear"):
+        v2 = sum(_row(var, f"damper_velocity_{c}") for c in full_car.CORNERS if c[0] == axle[0].upper())
+        out[f"damper_{axle}"] = values[f"damping_{axle}"] * v2
+        out[f"load_{axle}"] = energy.regenerative_powers(k_e, ratio, r_c, loads[axle], v2, eta)["load"]
+    return out
+
+
 class FullCarRide(Family):
     name = "full_car_ride"
     description = ("Passive 7-DOF full car on a two-track ISO 8608 road at several speeds: ISO 2631-1 seat "
-                   "comfort, tyre loads, travels and attitude")
+                   "comfort, tyre loads, travels and attitude, and the power its regenerative dampers "
+                   "harvest")
     equations = ("Eq. 3.100–3.106 (full car, rear roll signs corrected, anti-roll bars added), ISO 8608 "
-                 "two-track road with isotropic coherence, ISO 2631-1 Eq. 9 (vibration total value)")
+                 "two-track road with isotropic coherence, ISO 2631-1 Eq. 9 (vibration total value), "
+                 "Eq. 4.1–4.2 (damper power); c_eq = (k_e r)²/(η_m (R_c + R_L)) (Karnopp 1989; Gupta et al. "
+                 "2006)")
     parameters = (
         Parameter("sprung_mass", 1460.0, "kg", "sprung (body) mass m_s", domain=POSITIVE),
         Parameter("pitch_inertia", 2460.0, "kg*m^2", "body pitch inertia I_y about the CoG", domain=POSITIVE),
@@ -197,6 +262,18 @@ class FullCarRide(Family):
                   domain=NON_NEGATIVE),
         Parameter("antiroll_stiffness_rear", 0.0, "N*m/rad", "rear anti-roll bar, torsional k_φr",
                   domain=NON_NEGATIVE),
+        Parameter("motor_constant", 0.0603, "N*m/A", "harvester motor torque (= back-emf) constant k_e, "
+                  "every corner", domain=POSITIVE),
+        Parameter("screw_lead", 0.005, "m", "harvester ball-screw lead, every corner; ratio r = 2π/lead",
+                  domain=POSITIVE),
+        Parameter("coil_resistance", 1.16, "ohm", "harvester motor terminal (coil) resistance R_c",
+                  domain=POSITIVE),
+        Parameter("mechanical_efficiency", 0.9, "", "ball-screw efficiency η_m: the rotor receives η_m of "
+                  "the mechanical power", domain=EFFICIENCY),
+        Parameter("passive_damping_front", 0.0, "N*s/m", "viscous part c_p of each front damper, beside the "
+                  "harvester (which supplies the rest, c_sf − c_p)", domain=NON_NEGATIVE),
+        Parameter("passive_damping_rear", 0.0, "N*s/m", "viscous part c_p of each rear damper, beside the "
+                  "harvester", domain=NON_NEGATIVE),
         Parameter("seat_x", -0.3, "m", "seat point ahead of the CoG"),
         Parameter("seat_y", 0.37, "m", "seat point left of the centre line"),
         Parameter("seat_height", 0.4, "m", "seat point above the pitch and roll axes"),
@@ -220,6 +297,21 @@ class FullCarRide(Family):
                "twist, (Δ_L − Δ_R) / 2t) over the speeds"),
         Output("damper_power", "W", "mean power dissipated in the four dampers, Σ c E[v²], at the first "
                "speed"),
+        Output("harvested_power", "W", "electrical power into the four harvesters' loads, "
+               "Σ η_m R_L/(R_c + R_L) c_eq E[v²], speed-weighted mean"),
+        Output("harvested_power_front", "W", "harvested power of the two front corners, speed-weighted mean"),
+        Output("harvested_power_rear", "W", "harvested power of the two rear corners, speed-weighted mean"),
+        Output("suspension_power", "W", "power dissipated by the four dampers (harvesters and passive "
+               "parts), Σ c E[v²], speed-weighted mean"),
+        Output("harvest_ratio", "", "harvested power / suspension power"),
+        Output("load_resistance_front", "ohm", "load R_L that makes a front harvester give c_sf − c_p, "
+               "R_c ((k_e r)²/(η_m R_c) / (c_sf − c_p) − 1)"),
+        Output("load_resistance_rear", "ohm", "load R_L of a rear harvester, as for the front"),
+        Output("rotor_speed_3sigma_front", "rad/s", "3 x the largest RMS rotor speed r σ_v of the front "
+               "corners over the speeds"),
+        Output("rotor_speed_3sigma_rear", "rad/s", "3 x the largest RMS rotor speed of the rear corners over "
+               "the speeds (one output per axle: the two axles' damper velocities are close, and a max of "
+               "both would put a kink where a rotor-speed limit binds)"),
         Output("static_deflection_worst", "m", "largest static spring deflection under the sprung weight, "
                "m_s g b / (2 L k_sf) front, m_s g a / (2 L k_sr) rear"),
         Output("heave_frequency", "Hz", "undamped natural frequency of the heave-dominated body mode",
@@ -239,6 +331,16 @@ class FullCarRide(Family):
                                  "fixed frequency grid, so it must be a fixed parameter, not a decision "
                                  "variable")
         speed_sweep.check(parameters, variables)
+        circuit = ("motor_constant", "screw_lead", "coil_resistance", "mechanical_efficiency")
+        fixed = {k: parameters[k] for k in circuit if k in parameters and k not in variables}
+        for axle in ("front", "rear"):
+            names = (f"damping_{axle}", f"passive_damping_{axle}")
+            if len(fixed) < 4 or any(n in variables or n not in parameters for n in names):
+                continue
+            c, c_p = (float(parameters[n]) for n in names)
+            c_sc = float(short_circuit_damping(fixed))
+            if not c_p < c <= c_p + c_sc:
+                raise ValueError(_beyond_harvester(axle, c, c_p, c_sc))
 
     def model(self, values: Mapping[str, Any]) -> dict[str, Any]:
         speeds, shares = speed_sweep.speeds(values), speed_sweep.weights(values)
@@ -261,9 +363,47 @@ class FullCarRide(Family):
             "pitch_rms_worst": _rms(_largest([_row(var, "pitch_to_axles") for var in per_speed])),
             "roll_rms_worst": _rms(_largest([_row(var, "roll_to_axles") for var in per_speed])),
             "damper_power": sum(damping[c[0]] * _row(per_speed[0], f"damper_velocity_{c}") for c in corners),
+            **self._harvest(values, per_speed, shares),
             "static_deflection_worst": bk.maximum(weight_front / values["spring_stiffness_front"],
                                                   weight_rear / values["spring_stiffness_rear"]),
         }
+
+    @staticmethod
+    def _harvest(values: Mapping[str, Any], per_speed: Sequence[Any],
+                 shares: Sequence[float]) -> dict[str, Any]:
+        """The harvesting outputs from the variances at each speed (NaN at NumPy points outside the circuit's
+        domain: :meth:`domain` says why)."""
+        loads, kept = _in_circuit(values)
+        powers = [corner_powers(values, var, loads) for var in per_speed]
+        mean = {k: sum(w * p[k] for w, p in zip(shares, powers, strict=True)) for k in powers[0]}
+        harvested = mean["load_front"] + mean["load_rear"]
+        suspension = mean["damper_front"] + mean["damper_rear"]
+        ratio = _circuit(values)[1]
+        rotor = {axle: 3.0 * ratio * _rms(_largest([_row(var, f"damper_velocity_{c}") for var in per_speed
+                                                    for c in full_car.CORNERS if c[0] == axle[0].upper()]))
+                 for axle in ("front", "rear")}
+        out = {
+            "harvested_power": harvested, "harvested_power_front": mean["load_front"],
+            "harvested_power_rear": mean["load_rear"], "suspension_power": suspension,
+            "harvest_ratio": harvested / suspension,
+            "rotor_speed_3sigma_front": rotor["front"], "rotor_speed_3sigma_rear": rotor["rear"],
+        }
+        if kept is not True:
+            out = {k: np.where(kept, x, np.nan) for k, x in out.items()}
+        return {**out, "load_resistance_front": load_resistance(values, "front"),
+                "load_resistance_rear": load_resistance(values, "rear")}
+
+    def domain(self, values: Mapping[str, Any], n: int,
+               outputs: Mapping[str, np.ndarray]) -> tuple[np.ndarray, list[str | None]]:
+        """Each axle's damping within what its harvester and passive part can give, ``c_p < c <= c_p + c_sc``
+        (``R_L >= 0``)."""
+        check = DomainCheck(values, n)
+        c_sc = np.broadcast_to(np.asarray(short_circuit_damping(values), dtype=float), (n,))
+        for axle in ("front", "rear"):
+            c, c_p = check.array(f"damping_{axle}"), check.array(f"passive_damping_{axle}")
+            check.require((c > c_p) & (c <= c_p + c_sc), np.maximum(c_p - c, c - c_p - c_sc) / (c_p + c_sc),
+                          lambda i, a=axle, c=c, c_p=c_p: _beyond_harvester(a, c[i], c_p[i], c_sc[i]))
+        return check.result()
 
     def finish(self, problem: Problem, result: Any) -> Any:
         """Add the body-mode natural frequencies and the grid's error at the design (NumPy, once per
@@ -279,8 +419,9 @@ class FullCarRide(Family):
         return result
 
     def figures(self, problem: Problem, x_best: Mapping[str, float]) -> list[LinePlot]:
-        """ISO-weighted seat acceleration PSD at the first speed, and the heave, pitch and roll
-        acceleration transmissibilities, for the baseline and the optimised design."""
+        """ISO-weighted seat acceleration PSD at the first speed, the heave, pitch and roll acceleration
+        transmissibilities, and the damper and harvested powers against speed (:data:`FIGURE_SPEEDS`), for
+        the baseline and the optimised design."""
         freq = np.logspace(np.log10(0.1), np.log10(50.0), 400)
         designs = {label: {**problem.parameters, **x} for label, x in
                    (("baseline", problem.baseline()), ("optimised", x_best)) if x is not None}
@@ -299,7 +440,53 @@ class FullCarRide(Family):
             LinePlot("Roll transmissibility |φ̈ / φ_r|, road roll φ_r = (r_left − r_right) / track, both "
                      "axles",
                      curves_of(freq, roll), xlabel="frequency (Hz)", ylabel="|φ̈ / φ_r| (1/s²)"),
+            *power_figures(designs),
         ]
+
+
+def _beyond_harvester(axle: str, c: float, c_p: float, c_sc: float) -> str:
+    """Why a corner's damping ``c`` is outside what its harvester (short-circuit ``c_sc``) and passive part
+    give."""
+    if c <= c_p:
+        return (f"damping_{axle} = {c:g} N*s/m must exceed passive_damping_{axle} = {c_p:g} N*s/m: the "
+                "harvester supplies the rest, c - c_p > 0")
+    return (f"damping_{axle} = {c:g} N*s/m needs a load resistance R_L < 0: the harvester gives at most its "
+            f"short-circuit damping (k_e r)^2/(eta_m R_c) = {c_sc:.6g} N*s/m, so the corner allows at most "
+            f"passive_damping_{axle} + {c_sc:.6g} = {c_p + c_sc:.6g} N*s/m (a shorter screw_lead or a larger "
+            "motor_constant gives more)")
+
+
+def power_speed_sweep(values: Mapping[str, Any],
+                      speeds: Sequence[float] = FIGURE_SPEEDS) -> dict[str, np.ndarray]:
+    """Mean powers (W) of one design (NumPy) at each of ``speeds``: ``damper_front``, ``damper_rear`` (both
+    corners of the axle, ``Σ c E[v²]``) and ``load_front``, ``load_rear`` (harvested), as
+    :func:`corner_powers` (the full car's form of the book's Fig. 4.10 sweep, ``energy.power_speed_sweep``).
+    NaN for a design outside the harvester's domain (``R_L < 0``)."""
+    loads, kept = _in_circuit(values)
+    rows = [corner_powers(values, np.asarray(variances(values, v), dtype=float).ravel(), loads)
+            for v in speeds]
+    return {k: np.where(kept, np.array([float(np.squeeze(r[k])) for r in rows]), np.nan) for k in rows[0]}
+
+
+def power_figures(designs: Mapping[str, Mapping[str, Any]]) -> list[LinePlot]:
+    """The damper power per axle and in total, and the total harvested power, against speed for each design
+    (label to parameter values)."""
+    damper, harvested = {}, {}
+    for label, v in designs.items():
+        p = power_speed_sweep(v)
+        damper |= {f"{label}, total": p["damper_front"] + p["damper_rear"], f"{label}, front axle":
+                   p["damper_front"], f"{label}, rear axle": p["damper_rear"]}
+        harvested |= {f"{label}, total": p["load_front"] + p["load_rear"], f"{label}, front axle":
+                      p["load_front"], f"{label}, rear axle": p["load_rear"]}
+    span = f"{FIGURE_SPEEDS[0]:g}–{FIGURE_SPEEDS[-1]:g} m/s"
+    return [
+        LinePlot(f"Mean power dissipated in the dampers, Σ c E[v²], against speed ({span}), per axle (two "
+                 "corners) and in total", curves_of(FIGURE_SPEEDS, damper), xlabel="speed (m/s)",
+                 ylabel="damper power (W)", xscale="linear", yscale="linear"),
+        LinePlot(f"Mean electrical power into the harvesters' loads against speed ({span}), per axle and in "
+                 "total", curves_of(FIGURE_SPEEDS, harvested), xlabel="speed (m/s)",
+                 ylabel="harvested power (W)", xscale="linear", yscale="linear"),
+    ]
 
 
 # ----------------------------------------------------------------------- per-design metrics

@@ -301,57 +301,93 @@ def convergence_svg(histories: Mapping[str, Sequence[Sequence[Sequence[float]]]]
     return _to_svg(fig)
 
 
+_BASELINE_MARKER = "*"  # the baseline design in objective space: a black star
+
+
 @_styled
 def pareto_svg(fronts: Mapping[str, Sequence[np.ndarray]], *, xlabel: str, ylabel: str,
-               best: Mapping[str, int] | None = None, reference: str | None = None,
-               colors: Mapping[str, str] | None = None) -> str:
-    """Pareto fronts in the plane of the first two objectives.
+               zlabel: str | None = None, best: Mapping[str, int] | None = None,
+               reference: str | None = None, colors: Mapping[str, str] | None = None,
+               baseline: Sequence[float] | None = None) -> str:
+    """Pareto fronts in the plane of the first two objectives, or, with ``zlabel``, the three pairwise
+    projections of the first three (a lower-triangle scatter matrix: objective 2 over 1, 3 over 1, 3
+    over 2; the legend in the fourth cell).
 
     Parameters
     ----------
     fronts
         Solver name to a list of fronts, one per run, each ``(m, >= 2)`` raw
-        objective values.
-    xlabel, ylabel
-        Axis labels for the first and second objective, with units.
+        objective values (``(m, >= 3)`` with ``zlabel``).
+    xlabel, ylabel, zlabel
+        Axis labels for the first, second and third objective, with units.
     best
         Solver name to the index of its best run (by hypervolume): drawn bold,
         the other runs thin, showing the spread across seeds.
     reference
         The solver whose front is the reference (the gradient ε-constraint
-        sweep): a dashed line with open markers, beneath the others.
+        sweep): a dashed line with open markers (open markers only in a projection of three, where a line
+        through the sweep's order means nothing), beneath the others.
     colors
         Solver name to matplotlib colour (as in :func:`convergence_svg`).
+    baseline
+        Raw objective values of the baseline design: a black star on top.
 
     Returns
     -------
     str
         The ``<svg>`` element.
     """
-    fig, ax = _figure()
+    pairs = [(0, 1)] if zlabel is None else [(0, 1), (0, 2), (1, 2)]
+    labels = [xlabel, ylabel, zlabel]
+    if zlabel is None:
+        fig, ax = _figure()
+        axes = [ax]
+    else:
+        fig = Figure(figsize=(_SIZE[0], 5.6), layout="constrained")
+        grid = fig.subplots(2, 2)
+        axes, legend_cell = [grid[0, 0], grid[1, 0], grid[1, 1]], grid[0, 1]
     best = dict(best or {})
     colors = _colors(fronts, colors)
+    for ax, (i, j) in zip(axes, pairs, strict=True):
+        _draw_fronts(ax, fronts, i, j, best, reference, colors, joined=zlabel is None)
+        if baseline is not None:
+            ax.plot(baseline[i], baseline[j], _BASELINE_MARKER, color="black", markersize=9, zorder=6,
+                    label="baseline", linestyle="none")
+        ax.set_xlabel(labels[i])
+        ax.set_ylabel(labels[j])
+    if zlabel is None:
+        _legend_or_note(axes[0], "no Pareto front recorded")
+    else:
+        legend_cell.axis("off")
+        handles, names = axes[0].get_legend_handles_labels()
+        if handles:
+            legend_cell.legend(handles, names, frameon=False, fontsize=8, loc="center")
+        else:
+            legend_cell.text(0.5, 0.5, "no Pareto front recorded", ha="center", va="center", color="#777777")
+    return _to_svg(fig)
+
+
+def _draw_fronts(ax: Axes, fronts: Mapping[str, Sequence[np.ndarray]], i: int, j: int,
+                 best: Mapping[str, int], reference: str | None, colors: Mapping[str, str],
+                 joined: bool) -> None:
+    """Every run's front in the plane of objectives ``i`` and ``j`` (see :func:`pareto_svg`)."""
     for solver in fronts:
         color = colors[solver]
         runs = [np.atleast_2d(np.asarray(F, dtype=float)) for F in fronts[solver]]
-        runs = [F[np.argsort(F[:, 0])] for F in runs if F.size]
+        runs = [F[np.argsort(F[:, i])] for F in runs if F.size]
         if not runs:
             continue
         pick = min(best.get(solver, 0), len(runs) - 1)
-        for i, F in enumerate(runs):
-            x, y = _subsample(F[:, 0], F[:, 1])
-            if solver == reference and i == pick:
-                ax.plot(x, y, "--o", color=color, markersize=4.5, linewidth=0.9,
+        for k, F in enumerate(runs):
+            x, y = _subsample(F[:, i], F[:, j])
+            if solver == reference and k == pick:
+                ax.plot(x, y, "--o" if joined else "o", color=color, markersize=4.5, linewidth=0.9,
                         markerfacecolor="none", label=f"{solver} (reference)", zorder=2)
-            elif i == pick:
+            elif k == pick:
                 ax.plot(x, y, "o", color=color, markersize=3.0, zorder=4,
                         label=f"{solver} (best of {len(runs)})" if len(runs) > 1 else solver)
             else:
                 ax.plot(x, y, ".", color=color, markersize=2.5, alpha=0.4, zorder=3)
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
-    _legend_or_note(ax, "no Pareto front recorded")
-    return _to_svg(fig)
 
 
 @_styled

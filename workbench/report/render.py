@@ -368,6 +368,8 @@ def _history_label(problem: Problem) -> str:
 
 def _pareto_figure(problem: Problem, results: Sequence[Result], reference: str | None,
                    colors: Mapping[str, str] | None = None) -> tuple[str, Markup]:
+    """Each solver's fronts (the best run by hypervolume bold) and the baseline design's objectives; with
+    three or more objectives the pairwise projections of the first three."""
     fronts: dict[str, list[np.ndarray]] = {}
     hvs: dict[str, list[float]] = {}
     for r, hv in zip(results, statistics.run_hypervolumes(problem, results)):
@@ -377,16 +379,22 @@ def _pareto_figure(problem: Problem, results: Sequence[Result], reference: str |
     best = {s: int(np.argmax(v)) for s, v in hvs.items()}
     outputs = {o.name: o for o in problem.family.outputs}
     labels = []
-    for o in problem.objectives[:2]:
+    for o in problem.objectives[:3]:
         unit = format_unit(o.unit or _unit(outputs, o.name))
         labels.append(f"{o.name} ({unit})" if unit else o.name)
+    base = _baseline_outputs(problem)
+    baseline = [base[o.name] for o in problem.objectives] if base else None
     caption = ("Pareto fronts: each run's front (faint), each solver's best run by "
-               "hypervolume (bold)" + (f", the {reference} ε-constraint front (dashed)"
-                                       if reference in fronts else ""))
+               "hypervolume (bold)" + (f", the {reference} ε-constraint front ("
+                                       + ("open markers)" if problem.n_obj > 2 else "dashed)")
+                                       if reference in fronts else "")
+               + (", the baseline design (star)" if baseline else ""))
     if problem.n_obj > 2:
-        caption += f"; first two of {problem.n_obj} objectives"
-    return caption, Markup(pareto_svg(fronts, xlabel=labels[0], ylabel=labels[1], best=best,
-                                      reference=reference, colors=colors))
+        caption += (f"; the three pairwise projections of the first three of {problem.n_obj} objectives"
+                    if problem.n_obj > 3 else "; the three pairwise projections of the three objectives")
+    return caption, Markup(pareto_svg(fronts, xlabel=labels[0], ylabel=labels[1],
+                                      zlabel=labels[2] if len(labels) > 2 else None, best=best,
+                                      reference=reference, colors=colors, baseline=baseline))
 
 
 def _best_run(problem: Problem, results: Sequence[Result], runs: Sequence[dict[str, Any]],

@@ -25,7 +25,13 @@ Several objectives
     objectives the exact front is the continuous curve through the sweep's
     points (monotone cubic interpolation, :func:`continuous_hypervolume`), so
     any finite set of points, the sweep's own included, has a gap >= 0; with
-    more objectives it is the sweep's points themselves.
+    more objectives it is the sweep's points themselves. The *distance* of a
+    run's front to the reference front is measured in the same normalised
+    space: the inverted generational distance ``IGD`` (the mean distance from
+    each reference point to the nearest point of the run's front: how well the
+    run covers the exact front) and the generational distance ``GD`` (the mean
+    distance from each of the run's points to the nearest reference point: how
+    close the run lies to it), :func:`inverted_generational_distance`.
 
 ``docs/reports.md`` defines every statistic in the same words.
 
@@ -222,6 +228,60 @@ def run_hypervolumes(problem: Problem, results: Sequence[Result]) -> list[float 
             for F in normalised_fronts(problem, results)]
 
 
+def generational_distance(points: np.ndarray, reference: np.ndarray) -> float:
+    """``GD``: the mean over ``points`` of the Euclidean distance to the nearest ``reference`` point.
+
+    Van Veldhuizen & Lamont (1998), "Multiobjective evolutionary algorithm research: a history and
+    analysis", with the power ``p = 1`` (the plain mean, as pymoo's ``GD``): 0 when every point lies on a
+    reference point, whatever part of the reference it covers. Both ``(m, n_obj)``, non-empty.
+
+    Examples
+    --------
+    >>> generational_distance(np.array([[0.0, 1.0], [1.0, 1.0]]), np.array([[0.0, 0.0], [1.0, 0.0]]))
+    1.0
+    """
+    from scipy.spatial.distance import cdist
+
+    A, R = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (points, reference))
+    if not (len(A) and len(R)) or A.shape[1] != R.shape[1]:
+        raise ValueError(f"fronts of shape {A.shape} and {R.shape}: allowed non-empty, the same number of "
+                         "objectives")
+    return float(cdist(A, R).min(axis=1).mean())
+
+
+def inverted_generational_distance(points: np.ndarray, reference: np.ndarray) -> float:
+    """``IGD``: the mean over the ``reference`` points of the distance to the nearest of ``points``.
+
+    Coello Coello & Reyes Sierra (2004), "A study of the parallelization of a coevolutionary multi-objective
+    evolutionary algorithm" (MICAI 2004), ``p = 1``: :func:`generational_distance` with the roles swapped.
+    0 only when every reference point is one of ``points``; it grows both when the points lie off the
+    reference front and when they leave part of it uncovered.
+    """
+    return generational_distance(reference, points)
+
+
+def _reference_run(results: Sequence[Result], hvs: Sequence[float | None],
+                   reference_solver: str) -> int | None:
+    """The index of the reference solver's best run by hypervolume (None without one)."""
+    ref = [(hv, i) for i, (r, hv) in enumerate(zip(results, hvs)) if r.solver == reference_solver
+           and hv is not None]
+    return max(ref)[1] if ref else None
+
+
+def run_front_distances(problem: Problem, results: Sequence[Result],
+                        reference_solver: str = REFERENCE_SOLVER) -> list[dict[str, float | None]]:
+    """``{"igd", "gd"}`` of each run's normalised front to the reference front (the reference solver's best
+    run by hypervolume), in the space of :func:`normalised_fronts`; None for a run without a front or a
+    comparison without a reference run."""
+    fronts = normalised_fronts(problem, results)
+    best = _reference_run(results, run_hypervolumes(problem, results), reference_solver)
+    if best is None:
+        return [{"igd": None, "gd": None} for _ in results]
+    R = fronts[best]
+    return [{"igd": inverted_generational_distance(F, R), "gd": generational_distance(F, R)} if len(F)
+            else {"igd": None, "gd": None} for F in fronts]
+
+
 # -------------------------------------------------------------------- tables
 def run_table(problem: Problem, results: Sequence[Result], rtol: float = RTOL,
               reference_solver: str = REFERENCE_SOLVER) -> list[dict[str, Any]]:
@@ -230,7 +290,8 @@ def run_table(problem: Problem, results: Sequence[Result], rtol: float = RTOL,
     Every row has ``solver``, ``seed``, ``status``, ``feasible``,
     ``n_evaluations``, ``wall_time_s`` and ``message``. Single objective rows
     add ``objective``, ``success`` and ``evaluations_to_target``; several
-    objective rows add ``hypervolume``, ``hv_gap`` and ``front_size``.
+    objective rows add ``hypervolume``, ``hv_gap``, ``igd``, ``gd`` (:func:`run_front_distances`) and
+    ``front_size``.
     """
     rows = [{"solver": r.solver, "seed": r.seed, "status": r.status,
              "n_evaluations": r.n_evaluations, "wall_time_s": r.wall_time_s,
@@ -238,9 +299,10 @@ def run_table(problem: Problem, results: Sequence[Result], rtol: float = RTOL,
     if problem.n_obj > 1:
         hvs = run_hypervolumes(problem, results)
         hv_ref = _reference_hypervolume(problem, results, hvs, reference_solver)
-        for row, r, hv in zip(rows, results, hvs):
+        distances = run_front_distances(problem, results, reference_solver)
+        for row, r, hv, d in zip(rows, results, hvs, distances):
             gap = (hv_ref - hv) / hv_ref if hv is not None and hv_ref else None
-            row.update(feasible=hv is not None, hypervolume=hv, hv_gap=gap,
+            row.update(feasible=hv is not None, hypervolume=hv, hv_gap=gap, **d,
                        front_size=len(front(problem, r)))
         return rows
     target = best_known(problem, results)
@@ -257,13 +319,11 @@ def run_table(problem: Problem, results: Sequence[Result], rtol: float = RTOL,
 def _reference_hypervolume(problem: Problem, results: Sequence[Result], hvs: list[float | None],
                            reference_solver: str) -> float | None:
     """HV of the exact front: the reference solver's best front, made continuous in 2-D."""
-    ref = [(hv, i) for i, (r, hv) in enumerate(zip(results, hvs))
-           if r.solver == reference_solver and hv is not None]
-    if not ref:
+    best = _reference_run(results, hvs, reference_solver)
+    if best is None:
         return None
-    best = max(ref)[1]
     if problem.n_obj != 2:
-        return max(ref)[0]
+        return hvs[best]
     F = normalised_fronts(problem, results)[best]
     return continuous_hypervolume(F, np.full(2, REFERENCE_MARGIN))
 
@@ -369,7 +429,8 @@ def comparison_table(problem: Problem, results: Sequence[Result], rtol: float = 
         (:func:`rank_sum_p` of the feasible final values against
         ``p_reference``'s; None for that solver itself). Several
         objective rows add ``hv_best``, ``hv_median``, ``hv_iqr``, ``hv_worst``
-        and ``hv_gap_median`` (over runs with a front), ``hv_gap_best``.
+        and ``hv_gap_median`` (over runs with a front), ``hv_gap_best``, ``igd_median``, ``igd_best``
+        and ``gd_median``.
     """
     rows = run_table(problem, results, rtol, reference_solver)
     table = []
@@ -385,8 +446,11 @@ def comparison_table(problem: Problem, results: Sequence[Result], rtol: float = 
         if problem.n_obj > 1:
             hv = _spread([r["hypervolume"] for r in mine if r["hypervolume"] is not None], "max")
             gaps = [r["hv_gap"] for r in mine if r["hv_gap"] is not None]
+            igd = [r["igd"] for r in mine if r["igd"] is not None]
             entry.update({f"hv_{k}": v for k, v in hv.items()},
-                         hv_gap_median=_median(gaps), hv_gap_best=min(gaps) if gaps else None)
+                         hv_gap_median=_median(gaps), hv_gap_best=min(gaps) if gaps else None,
+                         igd_median=_median(igd), igd_best=min(igd) if igd else None,
+                         gd_median=_median([r["gd"] for r in mine]))
         else:
             sense = problem.objectives[0].sense if problem.objectives else "min"
             finals = [r for r, row in zip(results, rows) if row["solver"] == solver and row["feasible"]]

@@ -1,6 +1,6 @@
-"""pymoo metaheuristics: GA, DE, PSO (one objective) and NSGA-II (two or more).
+"""pymoo metaheuristics: GA, DE, PSO (one objective), NSGA-II and NSGA-III (two or more).
 
-All four share one vectorised pymoo problem (:class:`PymooProblem`: the whole
+All five share one vectorised pymoo problem (:class:`PymooProblem`: the whole
 population in one ``problem.evaluate`` call), one budget termination
 (:class:`BudgetTermination`) and one run loop (:func:`run_pymoo`); an adapter
 only builds its algorithm from the validated options.
@@ -17,7 +17,9 @@ algorithm (``tests/solvers/test_pymoo.py`` checks this, point for point). One
 difference, in GA and NSGA-II: a generation evaluates the children of one
 mating round less those that repeat a point, where pymoo mates again (up to 100
 rounds, each as costly as the first) until it has ``pop_size`` new ones; the
-stock algorithms with ``mating.n_max_iterations = 1`` are ours.
+stock algorithms with ``mating.n_max_iterations = 1`` are ours. NSGA-III's survival is pymoo's
+``ReferenceDirectionSurvival`` itself, handed the arrays as a ``Population`` (its niching is not
+vectorised in pymoo either, and it costs little beside a ride model).
 
 pymoo sees ``F = sign * F`` (it minimises) and the inequality rows
 ``[G - tol, |H| - tol, domain]`` (``tol`` = ``FEASIBILITY_TOL``) so that its idea of feasibility is
@@ -374,6 +376,68 @@ class ArrayNSGA2(ArrayGA):
         return _pick(a, b, a_wins, b_wins, self.random_state)
 
 
+def reference_directions(pop_size: int, n_obj: int) -> np.ndarray:
+    """Das–Dennis reference directions on the unit simplex (Das & Dennis 1998; Deb & Jain 2014, NSGA-III):
+    the most partitions ``p`` whose ``C(p + n_obj − 1, n_obj − 1)`` directions fit in ``pop_size`` (at least
+    one partition: the ``n_obj`` axes). ``(n_dirs, n_obj)``; 91 for 100 points and three objectives."""
+    from pymoo.util.ref_dirs import get_reference_directions
+
+    if n_obj < 2:
+        raise ValueError(f"NSGA-III needs two or more objectives (its reference directions span them), got "
+                         f"{n_obj}: use nsga2 or a single-objective solver")
+    p = 1
+    while math.comb(p + n_obj, n_obj - 1) <= pop_size:
+        p += 1
+    return get_reference_directions("das-dennis", n_obj, n_partitions=p)
+
+
+class ArrayNSGA3(ArrayGA):
+    """pymoo's ``NSGA3`` (Deb & Jain 2014): :class:`ArrayGA`'s mating with tournaments by violation, else a
+    random winner (pymoo's ``comp_by_cv_then_random``); survival (of the first population too) by pymoo's
+    ``ReferenceDirectionSurvival``: the feasible points by non-dominated rank, the last front cut by niching
+    on the reference directions (normalised by pymoo's adaptive hyperplane, kept across generations), then
+    the least infeasible points."""
+
+    def __init__(self, pop_size: int, ref_dirs: np.ndarray, crossover: SBX, mutation: PM,
+                 **kwargs: Any) -> None:
+        from pymoo.algorithms.moo.nsga3 import ReferenceDirectionSurvival  # loads SciPy
+
+        super().__init__(pop_size, crossover, mutation, **kwargs)
+        self.ref_dirs = ref_dirs
+        self.survival = ReferenceDirectionSurvival(ref_dirs)
+
+    def front(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(X, raw F)`` of the feasible points no other feasible point dominates (as NSGA-II's)."""
+        from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
+
+        feasible = np.flatnonzero(self.CV <= 0.0)
+        if not len(feasible):
+            return self.X[:0], self.F[:0]
+        first = feasible[NonDominatedSorting().do(self.F[feasible], only_non_dominated_front=True)]
+        return self.X[first], self.F[first] * self.problem.problem.sign
+
+    def _start(self, X: np.ndarray, F: np.ndarray, CV: np.ndarray) -> None:
+        self._survive(X, F, CV)
+
+    def _tell(self, X: np.ndarray, F: np.ndarray, CV: np.ndarray) -> None:
+        self._survive(np.vstack([self.X, X]), np.vstack([self.F, F]), np.concatenate([self.CV, CV]))
+
+    def _survive(self, X: np.ndarray, F: np.ndarray, CV: np.ndarray) -> None:
+        from pymoo.core.population import Population
+
+        pop = Population.new("X", X, "F", F, "CV", CV[:, None])
+        keep = self.survival.do(self.problem, pop, n_survive=self.pop_size, random_state=self.random_state,
+                                return_indices=True)
+        self.X, self.F, self.CV = X[keep], F[keep], CV[keep]
+
+    def _tournament(self, P: np.ndarray) -> np.ndarray:
+        """Less violation if either is infeasible (a tie at random), else a random one of the two."""
+        a, b = P[:, 0], P[:, 1]
+        infeasible = (self.CV[a] > 0.0) | (self.CV[b] > 0.0)
+        return _pick(a, b, infeasible & (self.CV[a] < self.CV[b]), infeasible & (self.CV[b] < self.CV[a]),
+                     self.random_state)
+
+
 class ArrayDE(ArrayAlgorithm):
     """pymoo's ``DE`` with a ``DE/<selection>/<differences>/<crossover>`` variant: donors
     from pymoo's differential (components outside the bounds re-drawn between the base
@@ -513,7 +577,7 @@ class FrontCallback(Callback):
         self.recorder = recorder
         self.X = np.zeros((0, 0))
 
-    def notify(self, algorithm: ArrayNSGA2) -> None:
+    def notify(self, algorithm: ArrayNSGA2 | ArrayNSGA3) -> None:
         self.X, F = algorithm.front()
         self.recorder.front(F)
 
@@ -523,7 +587,7 @@ def run_pymoo(problem: Problem, preset: SolverPreset, seed: int, algorithm: Algo
 
     One objective: the result is the best feasible point evaluated (else the
     least infeasible one), with a KKT certificate. Several (NSGA-II): the
-    feasible front of the final population is the result's Pareto set.
+    feasible front of the final population is the result's Pareto set (NSGA-II, NSGA-III).
     """
     recorder = Recorder(problem)
     front = FrontCallback(recorder) if problem.n_obj > 1 else None
@@ -608,3 +672,22 @@ def nsga2(problem: Problem, preset: SolverPreset, seed: int) -> Result:
     """NSGA-II for two or more objectives; one objective works too (a plain GA)."""
     o = resolve_options(preset)
     return run_pymoo(problem, preset, seed, ArrayNSGA2(o["pop_size"], **_variation(o)))
+
+
+def _several_objectives(problem: Problem, options: dict[str, Any]) -> None:
+    """Refuse a problem of one objective before a study runs (:func:`reference_directions` says why)."""
+    reference_directions(options["pop_size"], problem.n_obj)
+
+
+@register("pymoo.nsga3", "pymoo NSGA-III (non-dominated sorting, niching on Das–Dennis reference "
+          "directions)", kind="population", multi_objective=True, precheck=_several_objectives,
+          options={"pop_size": _pop(100, minimum=3), **_VARIATION,
+                   "crossover_prob": Option(1.0, "probability that a mating pair is recombined (SBX)",
+                                            minimum=0.0, maximum=1.0),
+                   "crossover_eta": Option(30.0, "SBX distribution index: larger keeps children near "
+                                                 "parents", minimum=1.0)})
+def nsga3(problem: Problem, preset: SolverPreset, seed: int) -> Result:
+    """NSGA-III for two or more objectives: reference directions from ``pop_size`` and the objectives."""
+    o = resolve_options(preset)
+    ref_dirs = reference_directions(o["pop_size"], problem.n_obj)
+    return run_pymoo(problem, preset, seed, ArrayNSGA3(o["pop_size"], ref_dirs, **_variation(o)))
