@@ -68,3 +68,28 @@ def test_harvesting_report_shows_power_against_speed(small_pso, check_page, tmp_
     assert "against the load resistance" in captions, captions
     (outputs,) = _stored_outputs(tmp_path / "harvest")
     assert format_number(outputs["load_power"]) in probe["text"]
+
+
+SMALL_NSGA2 = """name = "nsga2_small"
+algorithm = "pymoo.nsga2"
+description = "NSGA-II, 20 individuals, 200 evaluations (a report check, not a study)"
+budget = 200
+
+[options]
+pop_size = 20
+"""
+
+
+def test_full_car_pareto_report_marks_the_baseline_on_every_projection(check_page, tmp_path: Path):
+    preset = tmp_path / "nsga2_small.toml"
+    preset.write_text(SMALL_NSGA2)
+    page = _compare("full_car_pareto", str(preset), tmp_path / "pareto")
+    probe = check_page(page)
+    captions = " | ".join(_captions(probe))
+    assert "the baseline design (star)" in captions and "three pairwise projections" in captions, captions
+    # the front's SVG (the page's last): three panels for the three pairs of objectives
+    front = page.read_text().rsplit("<svg", 1)[1]
+    assert all(f'id="axes_{k}"' in front for k in (1, 2, 3))
+    for pair in (("seat_vtv", "tyre_load_ratio_worst"), ("seat_vtv", "harvested_power"),
+                 ("tyre_load_ratio_worst", "harvested_power")):
+        assert all(name in front for name in pair)
