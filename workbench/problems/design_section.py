@@ -4,26 +4,32 @@ A control family (:class:`workbench.problems.base.ControlFamily`) puts its desig
 :meth:`~workbench.problems.base.ControlFamily.design_section`: a table of metrics, time responses and
 μ over frequency. These build them from the best run of each solver
 (:meth:`~workbench.problems.base.ControlFamily.best_designs`), one colour per design across the figures,
-and measure the per-design μ curve (:func:`workbench.control.robust.loop_mu_upper`).
+pick the designs with a stable LTI loop for the frequency-domain views (:func:`lti_designs`, the others
+named in the captions: :func:`ride_plots`), and measure the per-design μ curve
+(:func:`workbench.control.robust.loop_mu_upper`).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from workbench.figures import Column, Curve, DesignRow, LinePlot
-from workbench.result import MuCurve, Result
+from workbench.result import ControllerRecord, MuCurve, Result
 
 if TYPE_CHECKING:
     import control
 
     from workbench.control.uncertainty import UncertainPlant
+    from workbench.problems.ride_views import RideViews
 
-__all__ = ["design_colors", "design_rows", "mu_metrics", "mu_plot", "response_plots"]
+__all__ = ["design_colors", "design_rows", "lti_designs", "mu_metrics", "mu_plot", "response_plots",
+           "ride_plots"]
+#: How a caption names a design method that has no LTI controller.
+_METHODS = {"mpc": "MPC", "semi_active": "semi-active dampers"}
 
 
 def design_colors(best: Mapping[str, Result]) -> dict[str, str]:
@@ -35,6 +41,39 @@ def design_rows(best: Mapping[str, Result], columns: Sequence[Column]) -> tuple[
     """One table row per design: each column's output (None where the design has none)."""
     return tuple(DesignRow(solver, {c.key: r.outputs.get(c.key) for c in columns})
                  for solver, r in best.items())
+
+
+def lti_designs(best: Mapping[str, Result],
+                abscissa: str) -> tuple[dict[str, ControllerRecord], dict[str, str]]:
+    """The controller of each design whose loop is LTI and stable (the output ``abscissa``, its spectral
+    abscissa, < 0), and why each other design has none: ``"<method>, not LTI"`` (no controller: MPC,
+    semi-active dampers) or ``"unstable loop"``."""
+    drawn, skipped = {}, {}
+    for solver, r in best.items():
+        if r.design is None or r.design.controller is None:
+            method = r.design.method if r.design is not None else "no design"
+            skipped[solver] = f"{_METHODS.get(method, method)}, not LTI"
+        elif (value := r.outputs.get(abscissa)) is None or not value < 0:
+            skipped[solver] = "unstable loop"
+        else:
+            drawn[solver] = r.design.controller
+    return drawn, skipped
+
+
+def ride_plots(best: Mapping[str, Result], abscissa: str, views: Callable[[ControllerRecord], RideViews],
+               road: str, colors: Mapping[str, str]) -> list[LinePlot]:
+    """The ride views (:func:`workbench.problems.ride_views.plots`: seat PSD Wk-weighted and unweighted on
+    ``road``, transmissibilities) of each design with a stable LTI loop (:func:`lti_designs`), ``views``
+    of its controller; the captions name the designs left out and why. None when no design is LTI."""
+    from workbench.problems import ride_views
+
+    drawn, skipped = lti_designs(best, abscissa)
+    if not drawn:
+        return []
+    note = "; each LTI design's closed loop"
+    if skipped:
+        note += "; not drawn: " + ", ".join(f"{s} ({why})" for s, why in skipped.items())
+    return ride_views.plots({s: views(k) for s, k in drawn.items()}, road, note=note, colors=colors)
 
 
 def response_plots(best: Mapping[str, Result], signals: Sequence[tuple[str, str]], caption: str,

@@ -37,6 +37,7 @@ from workbench.figures import LinePlot, curves_of
 from workbench.models import backend as bk
 from workbench.models import energy, full_car, iso2631, road_tracks, spectral
 from workbench.models.vehicle import GRAVITY
+from workbench.problems import ride_views as rv
 from workbench.problems import speed_sweep
 from workbench.problems.base import NON_NEGATIVE, POSITIVE, DomainCheck, Family, Output, Parameter, Problem
 from workbench.problems.regenerative_suspension import EFFICIENCY
@@ -422,26 +423,11 @@ class FullCarRide(Family):
         """ISO-weighted seat acceleration PSD at the first speed, the heave, pitch and roll acceleration
         transmissibilities, and the damper and harvested powers against speed (:data:`FIGURE_SPEEDS`), for
         the baseline and the optimised design."""
-        freq = np.logspace(np.log10(0.1), np.log10(50.0), 400)
         designs = {label: {**problem.parameters, **x} for label, x in
                    (("baseline", problem.baseline()), ("optimised", x_best)) if x is not None}
         speed = speed_sweep.speeds(problem.parameters)[0]
-        psd, heave, pitch, roll = {}, {}, {}, {}
-        for label, v in designs.items():
-            psd[label] = seat_psd(v, speed, freq)
-            heave[label], pitch[label], roll[label] = transmissibility(v, freq)
-        return [
-            LinePlot(f"Wk-weighted vertical seat acceleration PSD at {speed:g} m/s (ISO 2631-1)",
-                     curves_of(freq, psd), xlabel="frequency (Hz)", ylabel="PSD ((m/s²)²/Hz)"),
-            LinePlot("Heave transmissibility |z̈ / r|, the same road elevation under all four wheels",
-                     curves_of(freq, heave), xlabel="frequency (Hz)", ylabel="|z̈ / r| (1/s²)"),
-            LinePlot("Pitch transmissibility |θ̈ / θ_r|, road pitch θ_r = (r_rear − r_front) / L",
-                     curves_of(freq, pitch), xlabel="frequency (Hz)", ylabel="|θ̈ / θ_r| (1/s²)"),
-            LinePlot("Roll transmissibility |φ̈ / φ_r|, road roll φ_r = (r_left − r_right) / track, both "
-                     "axles",
-                     curves_of(freq, roll), xlabel="frequency (Hz)", ylabel="|φ̈ / φ_r| (1/s²)"),
-            *power_figures(designs),
-        ]
+        views = {label: ride_views(v, speed) for label, v in designs.items()}
+        return [*rv.plots(views, f"at {speed:g} m/s", unweighted=False), *power_figures(designs)]
 
 
 def _beyond_harvester(axle: str, c: float, c_p: float, c_sc: float) -> str:
@@ -539,7 +525,10 @@ def displacement_system(values: Mapping[str, Any]) -> tuple[np.ndarray, ...]:
     return A, B, C @ P, -C[:, :4]
 
 
-def _elevation_csd(values: Mapping[str, Any], speed: float) -> Any:
+def elevation_csd(values: Mapping[str, Any], speed: float) -> Any:
+    """The wheels' (FL, FR, RL, RR) road-elevation CSD at ``speed``, a function of ω (one-sided per
+    rad/s): the spec's class and coherence over the mean track, the rear wheels ``L / V`` behind (as
+    :func:`road_input`)."""
     v = values
     track = 0.5 * (float(v["front_track"]) + float(v["rear_track"]))
     wheelbase = float(v["cog_to_front_axle"]) + float(v["cog_to_rear_axle"])
@@ -571,7 +560,7 @@ def reference_variances(values: Mapping[str, Any], speed: float,
     state-space filters in series with the seat rows): the reference for the fixed grid. ``value``,
     ``error`` and ``evaluations`` have one entry per row, ``band`` one row per row."""
     realisation = displacement_system(values)
-    csd = _elevation_csd(values, speed)
+    csd = elevation_csd(values, speed)
     delay = (float(values["cog_to_front_axle"]) + float(values["cog_to_rear_axle"])) / speed
     rows = [spectral.output_variances(*_weighted(realisation, i), csd, rtol=rtol, breakpoints=(1.0 / delay,))
             for i in range(len(ROWS))]
@@ -581,26 +570,45 @@ def reference_variances(values: Mapping[str, Any], speed: float,
                                    evaluations=np.array([r.evaluations for r in rows]))
 
 
-def seat_psd(values: Mapping[str, Any], speed: float, freq: np.ndarray) -> np.ndarray:
-    """Wk-weighted vertical seat acceleration PSD ((m/s²)²/Hz, one-sided) at ``speed`` on ``freq`` (Hz)."""
-    A, B, C, D = displacement_system(values)
-    i = _INDEX["seat_accel_z"]
-    s = spectral.psd(A, B, C[i:i + 1], D[i:i + 1], _elevation_csd(values, speed), 2 * np.pi * freq)[..., 0]
-    return 2 * np.pi * s * np.abs(iso2631.frequency_weighting("Wk", freq)) ** 2
+#: The body accelerations of :data:`full_car.OUTPUTS` each road pattern (:func:`ride_views.road_patterns`)
+#: drives in :func:`transmissibility`.
+BODY_ROWS = {"heave": "heave_accel", "pitch": "pitch_accel", "roll": "roll_accel"}
+
+
+def road_patterns(values: Mapping[str, Any]) -> dict[str, np.ndarray]:
+    """The heave, pitch and roll road patterns at the wheels (FL, FR, RL, RR) of the car of ``values``."""
+    p = car(values)
+    return rv.road_patterns(p.a + p.b, (p.tf, p.tr))
+
+
+def velocity_loop(values: Mapping[str, Any]) -> rv.RoadLoop:
+    """:func:`full_car.state_space` (road velocities in, :data:`full_car.OUTPUTS`) as a :class:`RoadLoop`."""
+    return rv.RoadLoop(*(np.asarray(m, dtype=float) for m in full_car.state_space(car(values))),
+                       outputs=full_car.OUTPUTS, road="velocity")
+
+
+def seat_psd(values: Mapping[str, Any], speed: float, freq: np.ndarray,
+             weighting: str | None = "Wk") -> np.ndarray:
+    """Vertical seat acceleration PSD ((m/s²)²/Hz, one-sided) at ``speed`` on ``freq`` (Hz), through the ISO
+    2631-1 ``weighting`` (None: unweighted): :func:`ride_views.psd` of :func:`displacement_system`."""
+    loop = rv.RoadLoop(*displacement_system(values), outputs=ROWS, road="elevation")
+    s = rv.psd(loop, "seat_accel_z", elevation_csd(values, speed), freq)
+    return s if weighting is None else rv.iso_weighted(s, freq, weighting)
 
 
 def transmissibility(values: Mapping[str, Any],
                      freq: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``|z̈ / r|``, ``|θ̈ / θ_r|``, ``|φ̈ / φ_r|`` (1/s²) on ``freq`` (Hz) for the road patterns heave
     (``r`` under every wheel), pitch (``r_front = −θ_r L/2``, ``r_rear = +θ_r L/2``) and roll
-    (``r = ±φ_r t`` left/right at each axle)."""
-    p = car(values)
-    A, B, C, D = (np.asarray(m, dtype=float) for m in full_car.state_space(p))
-    L = p.a + p.b
-    patterns = np.array([[1.0, 1.0, 1.0, 1.0], [-L / 2, -L / 2, L / 2, L / 2], [p.tf, -p.tf, p.tr, -p.tr]]).T
-    rows = [full_car.OUTPUTS.index(r) for r in ("heave_accel", "pitch_accel", "roll_accel")]
-    s = 2j * np.pi * freq
-    # road elevation r in: road velocity s r into B, so H = C (sI − A)⁻¹ B s
-    X = np.linalg.solve(s[:, None, None] * np.eye(A.shape[0]) - A, B @ patterns)
-    H = (C[rows] @ X) * s[:, None, None]
-    return np.abs(H[:, 0, 0]), np.abs(H[:, 1, 1]), np.abs(H[:, 2, 2])
+    (``r = ±φ_r t`` left/right at each axle): :func:`ride_views.transmissibilities` of
+    :func:`velocity_loop`."""
+    h = rv.transmissibilities(velocity_loop(values), BODY_ROWS, road_patterns(values), freq)
+    return h["heave"], h["pitch"], h["roll"]
+
+
+def ride_views(values: Mapping[str, Any], speed: float, freq: np.ndarray = rv.FREQ) -> rv.RideViews:
+    """The seat PSD (unweighted and Wk) at ``speed`` and the heave, pitch and roll transmissibilities of the
+    passive car of ``values``: :func:`seat_psd` and :func:`transmissibility`."""
+    seat = seat_psd(values, speed, freq, weighting=None)
+    trans = dict(zip(BODY_ROWS, transmissibility(values, freq), strict=True))
+    return rv.RideViews(np.asarray(freq, dtype=float), 4, seat, rv.iso_weighted(seat, freq, "Wk"), trans)

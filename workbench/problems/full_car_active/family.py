@@ -39,8 +39,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from workbench.figures import Column, DesignSection
+from workbench.figures import Column, DesignSection, LinePlot
 from workbench.problems import full_car_ride
+from workbench.problems import ride_views as rv
 from workbench.problems.base import (
     POSITIVE,
     ControlFamily,
@@ -52,8 +53,15 @@ from workbench.problems.base import (
     names_parser,
     weight_parser,
 )
-from workbench.problems.design_section import design_colors, design_rows, mu_metrics, mu_plot, response_plots
-from workbench.result import Design, MuCurve, SampledResponse
+from workbench.problems.design_section import (
+    design_colors,
+    design_rows,
+    mu_metrics,
+    mu_plot,
+    response_plots,
+    ride_plots,
+)
+from workbench.result import ControllerRecord, Design, MuCurve, Result, SampledResponse
 
 if TYPE_CHECKING:  # python-control is imported when a model runs, not when the CLI starts
     import control
@@ -331,7 +339,8 @@ class FullCarActive(ControlFamily):
         return metrics, replace(design, time_response=response, reported={**design.reported, **reported})
 
     def design_section(self, problem: Problem, results: Any) -> DesignSection | None:
-        """The designs side by side: the table, the bump responses and μ_RP over frequency."""
+        """The designs side by side: the table, the bump responses, the ride views of the LTI designs
+        (:func:`ride_figures`) and μ_RP over frequency."""
         best = self.best_designs(problem, results)
         if not best:
             return None
@@ -340,6 +349,7 @@ class FullCarActive(ControlFamily):
                                         ("roll_accel", "rad/s²"), ("travel_FL", "m")),
                                  "{signal} over the bump under the left wheels (front wheel at t = 0, the "
                                  "rear one L / V later)", colors)
+        figures += ride_figures(problem.parameters, best, colors)
         mu = mu_plot(best, "Robust performance μ (balanced D-scaling upper bound; sprung mass, pitch and "
                            "roll inertia real blocks, complex performance block) over frequency", colors)
         return DesignSection(DESIGN_INTRO, DESIGN_COLUMNS, design_rows(best, DESIGN_COLUMNS),
@@ -519,6 +529,30 @@ def design_metrics(setup: FullCarSetup, controller: control.LTI
     response = bump_response(setup, matrices)
     out.update(_peaks(response))
     return out, curve, response
+
+
+def ride_views(values: Mapping[str, Any], controller: ControllerRecord,
+               freq: np.ndarray = rv.FREQ) -> rv.RideViews:
+    """The seat-acceleration PSD on the spec's two-track road (:func:`full_car_ride.elevation_csd`: the
+    isotropic coherence and the exact delay, as :func:`grid_rms`) and the heave, pitch and roll
+    transmissibilities (:func:`full_car_ride.road_patterns`) of ``controller`` (inputs: its measurements)
+    closed on the unreduced car's :func:`plant.road_plant`."""
+    from workbench.problems.full_car_active.plant import road_plant
+
+    loop = rv.closed_loop(road_plant(full_car_ride.car(values), controller.inputs), controller)
+    return rv.views(loop, "seat_accel_z", full_car_ride.BODY_ROWS, full_car_ride.road_patterns(values),
+                    full_car_ride.elevation_csd(values, float(values["speed"])), freq)
+
+
+def ride_figures(values: Mapping[str, Any], best: Mapping[str, Result],
+                 colors: Mapping[str, str]) -> list[LinePlot]:
+    """The seat PSD (Wk-weighted and unweighted) and the heave, pitch and roll transmissibilities of each
+    design with a stable LTI loop (:func:`ride_views`); an MPC is not LTI and is named in the captions as
+    not drawn."""
+    road = (f"at the seat point, {float(values['speed']):g} m/s on the two-track ISO 8608 class "
+            f"{values['road_class']} road, {values['coherence']} coherence, the rear wheels exactly L / V "
+            "behind the front")
+    return ride_plots(best, "spectral_abscissa", lambda k: ride_views(values, k), road, colors)
 
 
 # ------------------------------------------------------------------ MPC

@@ -42,7 +42,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from workbench.figures import Column, DesignSection
+from workbench.figures import Column, DesignSection, LinePlot
+from workbench.problems import ride_views as rv
 from workbench.problems.base import (
     NON_NEGATIVE,
     POSITIVE,
@@ -57,8 +58,15 @@ from workbench.problems.base import (
     names_parser,
     weight_parser,
 )
-from workbench.problems.design_section import design_colors, design_rows, mu_metrics, mu_plot, response_plots
-from workbench.result import Design, MuCurve, SampledResponse
+from workbench.problems.design_section import (
+    design_colors,
+    design_rows,
+    mu_metrics,
+    mu_plot,
+    response_plots,
+    ride_plots,
+)
+from workbench.result import ControllerRecord, Design, MuCurve, Result, SampledResponse
 
 if TYPE_CHECKING:  # python-control is imported when a model runs, not when the CLI starts
     import control
@@ -305,7 +313,8 @@ class HalfCarActive(ControlFamily):
         return mpc_metrics(setup, design, seed)
 
     def design_section(self, problem: Problem, results: Any) -> DesignSection | None:
-        """The designs side by side: the table, the bump responses and μ_RP over frequency."""
+        """The designs side by side: the table, the bump responses, the ride views of the LTI designs
+        (:func:`ride_figures`) and μ_RP over frequency."""
         best = self.best_designs(problem, results)
         if not best:
             return None
@@ -314,6 +323,7 @@ class HalfCarActive(ControlFamily):
                                         ("travel_front", "m"), ("travel_rear", "m")),
                                  "{signal} over the bump (front wheel at t = 0, the rear one L / V later)",
                                  colors)
+        figures += ride_figures(problem.parameters, best, colors)
         mu = mu_plot(best, "Robust performance μ (balanced D-scaling upper bound; sprung mass and pitch "
                            "inertia real blocks, complex performance block) over frequency", colors)
         return DesignSection(DESIGN_INTRO, DESIGN_COLUMNS, design_rows(best, DESIGN_COLUMNS),
@@ -335,6 +345,48 @@ DESIGN_INTRO = ("The best run of each solver on one loop: exact RMS on the ISO 8
                 "rear wheel exactly L / V behind; seeds and standard errors in each run's design record), "
                 "and they have no H∞ norm or μ (—). The force columns are the actuator's force beside the "
                 "passive damper, or the semi-active damper's whole force.")
+
+
+#: The body acceleration (an output of :func:`plant.road_plant`) each road pattern of the ride views drives.
+BODY_ROWS = {"heave": "heave_accel", "pitch": "pitch_accel"}
+
+
+def elevation_csd(values: Mapping[str, Any]) -> rv.ElevationCsd:
+    """The front and rear wheels' road-elevation CSD (one-sided per rad/s) as a function of ω: the spec's
+    ISO 8608 class at its speed, the rear wheel on the front's road exactly ``L / V`` later
+    (:func:`road_tracks.displacement_csd`, layout ``"pitch"``)."""
+    from workbench.models import road_tracks
+
+    speed, wheelbase = float(values["speed"]), car(values).wheelbase
+    road = road_tracks.iso8608_road(str(values["road_class"]))
+
+    def csd(omega: np.ndarray) -> np.ndarray:
+        return road_tracks.displacement_csd(omega, speed, road, "pitch", wheelbase=wheelbase)
+
+    return csd
+
+
+def ride_views(values: Mapping[str, Any], controller: ControllerRecord,
+               freq: np.ndarray = rv.FREQ) -> rv.RideViews:
+    """The seat-acceleration PSD on the spec's road (:func:`elevation_csd`: the exact delay, not the design
+    plants' Padé) and the heave and pitch transmissibilities of ``controller`` (inputs: its measurements)
+    closed on the car's :func:`plant.road_plant`."""
+    from workbench.problems.half_car_active.plant import road_plant
+
+    the_car = car(values)
+    loop = rv.closed_loop(road_plant(the_car, controller.inputs), controller)
+    return rv.views(loop, "seat_accel", BODY_ROWS, rv.road_patterns(the_car.wheelbase), elevation_csd(values),
+                    freq)
+
+
+def ride_figures(values: Mapping[str, Any], best: Mapping[str, Result],
+               colors: Mapping[str, str]) -> list[LinePlot]:
+    """The seat PSD (Wk-weighted and unweighted) and the heave and pitch transmissibilities of each design
+    with a stable LTI loop (:func:`ride_views`); the semi-active and MPC designs are not LTI and are named
+    in the captions as not drawn."""
+    road = (f"at the seat point, {float(values['speed']):g} m/s on the ISO 8608 class {values['road_class']} "
+            "road, the rear wheel exactly L / V behind the front")
+    return ride_plots(best, "spectral_abscissa", lambda k: ride_views(values, k), road, colors)
 
 
 def stationary_rms(setup: HalfCarSetup, matrices: Sequence[np.ndarray]) -> tuple[float, dict[str, float]]:
