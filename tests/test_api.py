@@ -77,7 +77,8 @@ def test_a_bad_solver_name_is_the_line_the_command_line_prints(tmp_path, cli):
     with pytest.raises(SpecError) as err:
         compare("damper_tuning", ["ipopt", "gaa"], [0], tmp_path / "api.sqlite")
     assert proc.stderr == f"error: {err.value}\n"
-    assert str(err.value).startswith("gaa: no solver preset 'gaa'; did you mean 'ga'? allowed: de, ga,")
+    assert str(err.value).startswith("gaa: no solver preset 'gaa'; did you mean 'ga'? allowed: de, ")
+    assert ", ga, " in str(err.value)
     assert not (tmp_path / "api.sqlite").exists()
 
 
