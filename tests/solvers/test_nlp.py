@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import Any
+
 import numpy as np
 import pytest
 
-from workbench.solvers import SolverPreset, solve
-from workbench.solvers.nlp import start_points
+from workbench.problems.base import Family, Objective, Output, Parameter, Problem, Variable
+from workbench.solvers import SolverPreset, nlp, solve
+from workbench.solvers.nlp import LEX_TOL, start_points
 
 IPOPT = SolverPreset("ipopt", "casadi.ipopt", budget=2000, options={"starts": 4})
 SLSQP = SolverPreset("slsqp", "scipy.slsqp", budget=2000, options={"starts": 4})
@@ -139,3 +143,76 @@ def test_ipopt_epsilon_sweep_is_the_analytic_front(biobjective, hypervolume_2d, 
     assert r.history[-1][1] == pytest.approx(hypervolume_2d(F, reference) / 16, rel=1e-9)
     assert r.certificate["kkt_residual"] < 1e-8
     assert len(r.certificate["kkt_residuals"]) == 21
+
+
+class FlatInY(Family):
+    """``f1 = x²`` (flat in y), ``f2 = (x - 1)² + y²``, ``f3 = (y - 1)²``."""
+
+    name = "test_flat_in_y"
+    description = "three objectives, the first independent of y"
+    parameters = (Parameter("x", 0.0), Parameter("y", 0.0))
+    outputs = (Output("f1"), Output("f2"), Output("f3"))
+
+    def model(self, values: Mapping[str, Any]) -> dict[str, Any]:
+        x, y = values["x"], values["y"]
+        return {"f1": x**2, "f2": (x - 1) ** 2 + y**2, "f3": (y - 1) ** 2}
+
+
+def flat_in_y_front(budget: int = 20000):
+    """The 5-point ε sweep of FlatInY on [-1, 2] x [-0.5, 4]; (X, F, result).
+
+    The Pareto set is the square 0 <= x, y <= 1 (a point outside it is dominated by its projection
+    onto it: each coordinate moved towards [0, 1] lowers two objectives and leaves the third); the
+    front is the surface f2 = (1 - √f1)² + (1 - √f3)², 0 <= f1, f3 <= 1. Minimising f1 alone leaves y
+    anywhere in [-0.5, 4] (IPOPT ends at y = 2.75 from seed 0's first start): a weakly optimal
+    anchor; so are the f3 anchor (x free) and every ε-subproblem whose f2 bound is slack (x = 0).
+    """
+    r = solve(Problem("flat_in_y", FlatInY(), {}, [Variable("x", -1, 2), Variable("y", -0.5, 4)],
+                      [Objective("f1"), Objective("f2"), Objective("f3")]),
+              SolverPreset("ipopt", "casadi.ipopt", budget=budget,
+                           options={"starts": 2, "points": 5}), 0)
+    X = np.array([[p["x"]["x"], p["x"]["y"]] for p in r.pareto])
+    F = np.array([[p["objectives"][k] for k in ("f1", "f2", "f3")] for p in r.pareto])
+    return X, F, r
+
+
+def test_ipopt_epsilon_sweep_returns_only_strongly_pareto_optimal_points():
+    X, F, r = flat_in_y_front()
+    assert r.status == "optimal"
+    # every point in the Pareto set: IPOPT's tol 1e-10 (scaled KKT error) puts a strict minimum with
+    # curvature >= 2 (box units) within ~1e-10; measured: x >= 1e-3, 0 <= y <= 0.9983 (margin >1e-3)
+    assert ((X >= -1e-9) & (X <= 1 + 1e-9)).all(), X
+    # on the analytic front (an identity once 0 <= x, y <= 1; measured 1e-16)
+    np.testing.assert_allclose(F[:, 1], (1 - np.sqrt(F[:, 0])) ** 2 + (1 - np.sqrt(F[:, 2])) ** 2,
+                               atol=1e-9)
+    # the front reaches every objective's minimum 0: f2's anchor (1, 0) is a strict minimiser and
+    # is kept as IPOPT found it (measured 7e-23); the f1 and f3 anchors come from the second stage,
+    # which may give up LEX_TOL of a payoff range, at most f1 <= 4 and f3 <= 9 on this box
+    # (measured 1.0e-6 and 3.1e-6)
+    assert F[:, 1].min() < 1e-12
+    assert F[:, 0].min() <= 4 * LEX_TOL and F[:, 2].min() <= 9 * LEX_TOL
+    # each point's certificate is of the subproblem it solves (a second stage's where it ran)
+    assert r.certificate["kkt_residual"] < 1e-8
+    assert len(r.certificate["kkt_residuals"]) == len(r.pareto)
+
+
+def test_without_the_second_stage_the_sweep_keeps_dominated_points(monkeypatch):
+    # the mutation the test above must catch: every first-stage point taken as a strict minimiser
+    monkeypatch.setattr(nlp, "strict_minimum", lambda *args: True)
+    X, F, _ = flat_in_y_front()
+    outside = np.maximum(np.maximum(-X, X - 1), 0).max(axis=1)
+    assert outside.max() > 0.1  # measured 1.75: the f1 anchor at y = 2.75, f = (0, 8.55, 3.05)
+    # and that point is dominated by its projection (x, min(y, 1)) on the Pareto set
+    worst = X[np.argmax(outside)]
+    y = min(worst[1], 1.0)
+    projected = np.array([worst[0] ** 2, (worst[0] - 1) ** 2 + y**2, (y - 1) ** 2])
+    assert (projected <= F[np.argmax(outside)]).all() and (projected < F[np.argmax(outside)]).any()
+
+
+@pytest.mark.parametrize("budget", [30, 100, 200])
+def test_the_sweep_keeps_the_budget_through_its_second_stages(budget):
+    # 30: inside the anchors' first stages; 100 and 200: among the second stages and the ε grid
+    # (the whole sweep takes 226 objective calls)
+    _, _, r = flat_in_y_front(budget)
+    assert r.status == "budget" and r.n_evaluations == budget
+    assert r.history[-1][0] == budget

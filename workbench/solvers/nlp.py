@@ -15,33 +15,48 @@ How evaluations are counted
     are free, finite differences cost ``n_var`` more). Neither count exceeds
     the budget (see :func:`ipopt_local` for how IPOPT is stopped).
 
-Several objectives (IPOPT only): an ε-constraint sweep. The anchors minimise
-each objective alone (multi-start); then objective 1 is minimised subject to
+Several objectives (IPOPT only): an ε-constraint sweep whose points are locally
+strongly Pareto-optimal. The anchors minimise each objective alone
+(multi-start); then objective 1 is minimised subject to
 ``objective_j <= ε_j`` (in minimisation sense) for every other objective, ε_j
 on the ``points - 2`` interior values of an even grid from its worst anchor
 value to its anchor minimum (the grid's ends are degenerate subproblems that
 the anchors stand for), each warm-started from the previous grid point and
-falling back to the seeded starts until one converges. The feasible
-non-dominated solutions are the front.
+falling back to the seeded starts until one converges. A subproblem's
+solution that the second-order sufficient conditions prove a strict local
+minimiser (:func:`strict_minimum`) is locally strongly Pareto-optimal: a point
+that dominates it would solve the subproblem as well. Any other solution may be
+only weakly optimal (the objective is flat along a direction another objective
+needs), so a lexicographic second stage (:func:`lexicographic_problem`)
+minimises the other objectives, normalised by the payoff table's ranges, with
+the subproblem's objective kept within :data:`LEX_TOL` of its range of the
+first stage's value; its solution replaces the first stage's. The anchors so
+refined form the payoff table of the ε grids. The feasible non-dominated
+solutions are the front.
 """
 
 from __future__ import annotations
 
 import itertools
-from collections.abc import Callable
-from dataclasses import dataclass, field
-from typing import Any
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field, replace
+from typing import Any, ClassVar
 
 import casadi as ca
 import numpy as np
 
-from workbench.problems.base import Constraint, Problem
+from workbench.problems.base import Constraint, Family, Objective, Output, Parameter, Problem
 from workbench.result import Result
 from workbench.solvers.base import Option, SolverPreset, make_result, register, resolve_options
 from workbench.solvers.certificate import KKT_TOL, ipopt_report, kkt, symbolic_or_reason
 from workbench.solvers.history import Recorder, nondominated, violation
 
 FRONT_TOL = 1e-8  # front points closer than this (relative to the front's extent) are one point
+# A second lexicographic stage may give up this fraction of the first objective's payoff range: well
+# above what IPOPT (tol 1e-10, the scaled KKT error) leaves in that objective, so the first stage's
+# solution lies strictly inside the stage's bound (Slater's condition holds and the warm start is
+# feasible), and well below what a front's figures or hypervolume resolve.
+LEX_TOL = 1e-6
 
 START_OPTIONS = {
     "starts": Option(8, "number of local solves, each from a seeded starting point", minimum=1),
@@ -61,6 +76,7 @@ class LocalRun:
     out_of_budget: bool  # stopped by the iteration or evaluation limit
     message: str
     report: dict[str, Any] = field(default_factory=dict)  # solver's own certificate entries
+    strict: bool = False  # proved a strict local minimiser (second-order sufficient conditions)
 
 
 LocalSolver = Callable[[np.ndarray, int], LocalRun]  # (start in box units, budget left) -> run
@@ -169,12 +185,16 @@ class IterationLimit(ca.Callback):
         return [1.0 if self.calls > self.limit else 0.0]
 
 
-def ipopt_local(problem: Problem, tol: float, max_iter: int) -> LocalSolver:
+def ipopt_local(problem: Problem, tol: float, max_iter: int,
+                second_order: bool = False) -> LocalSolver:
     """An IPOPT local solver for the single-objective ``problem`` (exact derivatives).
 
     Exact first and second derivatives; where the model provides first
     derivatives only (the closed-loop spectral abscissa of a control problem),
     IPOPT approximates the Hessian by limited-memory BFGS from the exact gradients.
+    With ``second_order`` a converged run's ``strict`` says whether
+    :func:`strict_minimum` proves its point a strict local minimiser (never with
+    an approximate Hessian).
 
     The budget is kept exactly: a start whose solve would use more objective
     calls than remain is replayed, by bisection on the iteration limit, up to
@@ -194,12 +214,14 @@ def ipopt_local(problem: Problem, tol: float, max_iter: int) -> LocalSolver:
             "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.tol": tol,
             "ipopt.max_iter": max_iter, "ipopt.bound_relax_factor": 0.0}
     nlp = {"x": u, "f": f, "g": ca.vertcat(g, h)}
+    exact = True
     try:
         solver = ca.nlpsol("ipopt", "ipopt", nlp, opts)
     except RuntimeError as exc:  # a model with first derivatives only (an eigenvalue callback)
         if "Hessian generation failed" not in str(exc):
             raise
         solver = ca.nlpsol("ipopt", "ipopt", nlp, {**opts, "ipopt.hessian_approximation": "limited-memory"})
+        exact = False
 
     def run(u0: np.ndarray, iterations: int) -> tuple[dict[str, Any], dict[str, Any]]:
         limit.limit, limit.calls = iterations, 0
@@ -223,21 +245,124 @@ def ipopt_local(problem: Problem, tol: float, max_iter: int) -> LocalSolver:
         report = ipopt_report(stats, uu, np.array(sol["lam_x"]), np.array(sol["g"]),
                               np.array(sol["lam_g"]), len(ineq))
         stopped = status == "User_Requested_Stop"
-        return LocalRun(uu, int(stats["n_call_nlp_f"]),
-                        converged=status in ("Solve_Succeeded", "Solved_To_Acceptable_Level"),
+        converged = status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+        strict = (second_order and exact and converged
+                  and strict_minimum(solver, uu, np.array(sol["lam_x"]), np.array(sol["lam_g"]),
+                                     len(ineq)))
+        return LocalRun(uu, int(stats["n_call_nlp_f"]), converged=converged,
                         out_of_budget=stopped or status == "Maximum_Iterations_Exceeded",
                         message="IPOPT: evaluation budget used" if stopped else f"IPOPT: {status}",
-                        report={"ipopt": report})
+                        report={"ipopt": report}, strict=bool(strict))
 
     return local
 
 
+def strict_minimum(solver: ca.Function, u: np.ndarray, lam_x: np.ndarray, lam_g: np.ndarray,
+                   n_ineq: int) -> bool:
+    """Whether IPOPT's solution ``u`` (box units) passes the second-order sufficient conditions.
+
+    Nocedal & Wright (2006), *Numerical Optimization*, 2nd ed., Theorem 12.6: a
+    KKT point at which the Hessian of the Lagrangian is positive definite on the
+    critical cone is a strict local minimiser. The cone lies in the null space
+    ``Z`` of the gradients of the equality rows and of the inequality rows and
+    bounds whose multiplier exceeds ``KKT_TOL`` times the objective's scale
+    ``max(1, |f|, ‖∇f‖∞)`` (the scale of the KKT residual), so the test asks
+    ``λ_min(Zᵀ ∇²L Z) >`` the same threshold: sufficient, not necessary (a weakly
+    active row left out only enlarges ``Z``), so a refused point may still be strict.
+
+    Parameters
+    ----------
+    solver
+        The CasADi IPOPT solver that found ``u`` (exact Hessian), whose own
+        gradient, Jacobian and Hessian-of-the-Lagrangian functions are reused.
+    u, lam_x, lam_g
+        Solution and IPOPT's bound and row multipliers (``lam_g >= 0`` on the
+        first ``n_ineq`` rows, ``g <= 0``; the rest are equalities).
+    """
+    f, grad = (np.array(v, dtype=float) for v in solver.get_function("nlp_grad_f")(u, []))
+    jac = np.array(solver.get_function("nlp_jac_g")(u, [])[1], dtype=float).reshape(-1, len(u))
+    triu = np.array(solver.get_function("nlp_hess_l")(u, [], 1.0, lam_g), dtype=float)
+    hess = triu + triu.T - np.diag(np.diag(triu))
+    threshold = KKT_TOL * max(1.0, abs(float(f.ravel()[0])), float(np.abs(grad).max(initial=0.0)))
+    lam_g, lam_x = np.ravel(lam_g), np.ravel(lam_x)
+    strong = np.r_[lam_g[:n_ineq] > threshold, np.ones(len(lam_g) - n_ineq, bool)]
+    normals = np.vstack([jac[strong], np.eye(len(u))[np.abs(lam_x) > threshold]])
+    if len(normals):
+        _, s, vt = np.linalg.svd(normals)  # rows of vt past the rank span the null space
+        z = vt[int((s > 1e-10 * s.max(initial=0.0)).sum()):].T
+    else:
+        z = np.eye(len(u))
+    return z.shape[1] == 0 or float(np.linalg.eigvalsh(z.T @ hess @ z).min()) > threshold
+
+
+def objective_bound(objective: Objective, limit: float) -> Constraint:
+    """``sign * objective <= limit`` as a constraint on the objective's output."""
+    if objective.sign > 0:
+        return Constraint(objective.name, upper=float(limit), unit=objective.unit)
+    return Constraint(objective.name, lower=float(-limit), unit=objective.unit)
+
+
 def epsilon_problem(problem: Problem, eps: np.ndarray) -> Problem:
     """Minimise objective 1 subject to ``sign_j * objective_j <= eps_j`` for j >= 2."""
-    extra = [Constraint(o.name, upper=float(e), unit=o.unit) if o.sign > 0
-             else Constraint(o.name, lower=float(-e), unit=o.unit)
-             for o, e in zip(problem.objectives[1:], eps)]
+    extra = [objective_bound(o, e) for o, e in zip(problem.objectives[1:], eps)]
     return problem.with_objectives([problem.objectives[0]], extra)
+
+
+@dataclass(frozen=True)
+class WeightedSum(Family):
+    """The outputs of ``inner`` and one more, :data:`OUTPUT` ``= Σ w_k · output_k``.
+
+    A problem's objective names one output; this is how a scalarised objective
+    (a lexicographic second stage's) becomes one, in NumPy and CasADi alike.
+    """
+
+    inner: Family
+    weights: tuple[tuple[str, float], ...]  # (output name, weight)
+    name: ClassVar[str] = "weighted_sum"
+    description: ClassVar[str] = "a family's outputs and a weighted sum of some of them"
+    OUTPUT: ClassVar[str] = "weighted_objectives"
+
+    @property
+    def parameters(self) -> tuple[Parameter, ...]:  # type: ignore[override]
+        return self.inner.parameters
+
+    @property
+    def outputs(self) -> tuple[Output, ...]:  # type: ignore[override]
+        return (*self.inner.outputs, Output(self.OUTPUT))
+
+    def model(self, values: Mapping[str, Any]) -> dict[str, Any]:
+        out = dict(self.inner.model(values))
+        out[self.OUTPUT] = sum(w * out[name] for name, w in self.weights)
+        return out
+
+    def domain(self, values: Mapping[str, Any], n: int,
+               outputs: Mapping[str, np.ndarray]) -> tuple[np.ndarray, list[str | None]]:
+        return self.inner.domain(values, n, outputs)
+
+
+def payoff_ranges(payoff: np.ndarray) -> np.ndarray:
+    """Range of each column of a payoff table (minimisation sense); 1 where it has none."""
+    span = np.ptp(payoff, axis=0)
+    return np.where(span > 0, span, 1.0)
+
+
+def lexicographic_problem(problem: Problem, sub: Problem, j: int, value: float,
+                          ranges: np.ndarray) -> Problem:
+    """The second stage of ``sub``, whose objective is ``problem``'s objective ``j``.
+
+    Minimise ``Σ_{k≠j} sign_k f_k / r_k`` subject to ``sub``'s constraints and
+    ``sign_j f_j <= sign_j value + LEX_TOL r_j``: lexicographic optimisation with
+    a tolerance on the first level (Mavrotas 2009, Appl. Math. Comput. 213(2),
+    builds the ε-constraint method's payoff table this way). With positive
+    weights a dominating point would be feasible and lower the sum, so the
+    solution is strongly Pareto-optimal up to ``LEX_TOL r_j`` in objective ``j``.
+    """
+    sign = problem.sign
+    weights = tuple((o.name, float(sign[k] / ranges[k])) for k, o in enumerate(problem.objectives)
+                    if k != j)
+    bound = objective_bound(problem.objectives[j], sign[j] * value + LEX_TOL * ranges[j])
+    return replace(sub, family=WeightedSum(problem.family, weights),
+                   objectives=[Objective(WeightedSum.OUTPUT)], constraints=[*sub.constraints, bound])
 
 
 @dataclass
@@ -248,6 +373,7 @@ class FrontPoint:
     F: np.ndarray  # raw objectives of the multi-objective problem at x
     subproblem: Problem  # the single-objective problem x solves (for its certificate)
     run: LocalRun
+    second_stage: bool = False  # x solves the lexicographic second stage of a subproblem
 
 
 def _sweep(problem: Problem, preset: SolverPreset, seed: int, options: dict[str, Any]) -> Result:
@@ -256,38 +382,70 @@ def _sweep(problem: Problem, preset: SolverPreset, seed: int, options: dict[str,
     starts = start_points(problem.n_var, options["starts"], options["sampling"], seed)
     found: list[FrontPoint] = []
 
-    def solve_sub(sub: Problem, first: np.ndarray, first_success: bool) -> FrontPoint | None:
+    def solve_sub(sub: Problem, first: np.ndarray, first_success: bool,
+                  second_order: bool = True) -> FrontPoint | None:
         """Multi-start on one subproblem; its solution if feasible."""
         rec = Recorder(sub)
-        local = ipopt_local(sub, options["tol"], options["max_iter"])
+        local = ipopt_local(sub, options["tol"], options["max_iter"], second_order)
         best = multistart(sub, first, local, preset.budget - total.n_eval, rec, first_success)
         if best is None:
             return None
         x = rec.best_x
         ev = problem.evaluate(x[None, :])
         total.observe(x[None, :], ev.F, violation(ev), n_eval=rec.n_eval, mark=False)
-        if not rec.feasible:
-            return None
-        found.append(FrontPoint(x, ev.F[0], sub, best))
-        total.front(np.array([p.F for p in found]))
-        return found[-1]
+        return FrontPoint(x, ev.F[0], sub, best) if rec.feasible else None
 
-    anchors = [solve_sub(problem.with_objectives([o]), starts, False) for o in problem.objectives]
-    complete = all(a is not None for a in anchors)
-    if complete:
-        payoff = np.array([a.F for a in anchors]) * problem.sign
+    def refined(point: FrontPoint, j: int, ranges: np.ndarray) -> FrontPoint | None:
+        """``point`` (solving objective ``j``'s subproblem) if it is proved a strict minimiser or
+        did not converge, else its lexicographic second stage's solution (None if none)."""
+        if not point.run.converged or point.run.strict:
+            return point
+        second = solve_sub(lexicographic_problem(problem, point.subproblem, j, point.F[j], ranges),
+                           np.vstack([point.run.u, starts]), True, second_order=False)
+        if second is not None:
+            second.second_stage = True
+        return second
+
+    def record() -> None:
+        total.front(np.array([p.F for p in found]))
+
+    first = []
+    for o in problem.objectives:
+        first.append(solve_sub(problem.with_objectives([o]), starts, False))
+        if first[-1] is not None:
+            found.append(first[-1])
+            record()
+    solved = [(j, a) for j, a in enumerate(first) if a is not None]  # found[i] is solved[i]'s
+    complete = len(solved) == problem.n_obj
+    if solved:  # the second stages weigh the objectives by the first stages' payoff ranges
+        ranges = payoff_ranges(np.array([a.F for _, a in solved]) * problem.sign)
+        for i, (j, a) in enumerate(solved):
+            final = refined(a, j, ranges)
+            complete &= final is not None
+            if final is not None and final is not a:
+                found[i] = final
+                record()
+    if len(solved) == problem.n_obj:
+        payoff = np.array([a.F for a in found]) * problem.sign  # lexicographic payoff table
+        ranges = payoff_ranges(payoff)
         # both ends of each ε range are degenerate subproblems; the anchors stand for them
         grids = [np.linspace(payoff[:, j].max(), payoff[j, j], options["points"])[1:-1]
                  for j in range(1, problem.n_obj)]
-        warm = anchors[0].run.u
+        warm = solved[0][1].run.u
         for eps in itertools.product(*grids):
             if total.n_eval >= preset.budget:
                 complete = False
                 break
             point = solve_sub(epsilon_problem(problem, np.array(eps)), np.vstack([warm, starts]),
                               True)
-            if point is not None and point.run.converged:
+            if point is None:
+                continue
+            if point.run.converged:
                 warm = point.run.u
+            final = refined(point, 0, ranges)
+            complete &= final is not None
+            found.append(final or point)
+            record()
     return _front_result(problem, preset, seed, total, found, complete)
 
 
@@ -314,7 +472,9 @@ def _front_result(problem: Problem, preset: SolverPreset, seed: int, total: Reco
                        certificate={"kkt_residual": max(finite) if finite else None,
                                     "kkt_residuals": residuals},
                        message=f"ε-constraint sweep: {len(front)} front points from "
-                               f"{len(found)} feasible solves")
+                               f"{len(found)} feasible subproblems, "
+                               f"{sum(p.second_stage for p in found)} of them refined by a "
+                               f"lexicographic second stage")
 
 
 @register("casadi.ipopt", "CasADi + IPOPT interior point, exact derivatives, multi-start; "
