@@ -5,8 +5,6 @@ design's seat PSD integrated against its Wk RMS, the low-frequency limits of the
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import control
 import numpy as np
 import pytest
@@ -105,19 +103,6 @@ def test_full_car_lqg_seat_psd_integrates_to_its_wk_rms():
     variance = trapezoid(full.ride_views(v, k, FINE).seat_wk, FINE)
     assert variance == pytest.approx(rms["iso_seat_z"] ** 2, rel=2e-4)
     assert full.summarise(setup, rms)["seat_wk_rms"] == rms["iso_seat_z"]
-
-
-def test_half_car_lqg_seat_psd_integrates_to_its_wk_rms_with_an_exact_enough_delay():
-    """∫ S_Wk df (exact delay) of the LQG design equals its Lyapunov Wk RMS² on the stochastic plant with
-    an order-16 Padé delay (the same controller): 1e-5 covers the Padé's error (measured 5.6e-7; order 12:
-    1.2e-5) and the trapezoid's (1e-6). The family's own output uses order 8 and is 2.0 % lower in the
-    variance for this design, whose Kalman filter models the rear road through that Padé."""
-    problem = _problem("half_car_active")
-    v, setup = problem.parameters, problem.family.setup(problem)
-    k = _lqg(setup, "halfcar_lqg")
-    variance = trapezoid(half.ride_views(v, k, FINE).seat_wk, FINE)
-    _, rms = half.stationary_rms(replace(setup, pade_order=16), (k.A, k.B, k.C, k.D))
-    assert variance == pytest.approx(rms["seat_wk_rms"] ** 2, rel=1e-5)
 
 
 def _low_frequency(loop: rv.RoadLoop, body: dict[str, str], patterns: dict[str, np.ndarray]) -> dict:

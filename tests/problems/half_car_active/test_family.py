@@ -1,5 +1,6 @@
-"""The half-car family: RMS by Lyapunov against quadrature of an independently closed loop, the bump run
-against superposed open-loop runs, bad input through the CLI, and the design study through compare."""
+"""The half-car family: the RMS outputs (exact delay, adaptive quadrature) against Lyapunov on an order-16
+Padé plant closed independently and against the ride views' seat PSD, the bump run against superposed
+open-loop runs, bad input through the CLI, and the design study through compare."""
 
 from __future__ import annotations
 
@@ -8,7 +9,8 @@ from dataclasses import astuple
 import control
 import numpy as np
 import pytest
-from scipy.integrate import quad
+import scipy.linalg
+from scipy.integrate import trapezoid
 
 from tests.conftest import REPO, refused_line
 from workbench.models import iso2631, pitch_plane, ride, road
@@ -16,6 +18,8 @@ from workbench.problems.half_car_active import family
 from workbench.spec import load_preset, load_spec
 
 SPEC = REPO / "problems" / "half_car_active.toml"
+RMS = tuple(o.name for o in family.HalfCarActive.outputs if o.name.endswith("_rms"))
+FINE = np.logspace(-3, 3, 6001)  # Hz: the seat PSD's integration grid
 
 
 def _setup(tmp_path=None, measurements: str | None = None):
@@ -35,15 +39,13 @@ def _lqg(setup):
     return control.ss(lqg_design(setup.stochastic_plant(), weights).controller)
 
 
-def test_rms_by_lyapunov_equals_quadrature_of_the_loop_closed_by_python_control() -> None:
-    """LQG design: the loop closed by control.interconnect (not closed_loop_matrices), E[z²] =
-    (1/π) ∫₀^∞ |G(jω)|² dω by quadrature, the seat Wk through the product formula wk_weighting."""
-    from workbench.control.stationary import controller_matrices
+def _pade16_rms(setup, k) -> dict[str, float]:
+    """The reference: the RMS of every family output by one Lyapunov equation on the order-16 Padé
+    stochastic plant, the loop closed by control.interconnect (not closed_loop_matrices), the Wk filter
+    in series with the seat acceleration, scipy's Lyapunov solver."""
+    from workbench.problems.half_car_active.plant import stochastic_plant
 
-    setup = _setup()
-    k = _lqg(setup)
-    lp = setup.stochastic_plant()
-    _, rms = family.stationary_rms(setup, controller_matrices(k, setup.nmeas, setup.ncon))
+    lp = stochastic_plant(setup.car, setup.speed, setup.weights, 16)
     nz, ny = len(lp.outputs), len(lp.measurements)
     ys = [f"y{i}" for i in range(ny)]
     open_loop = control.ss(lp.A, np.hstack([lp.Bw, lp.Bu]), np.vstack([lp.Cz, lp.Cy]),
@@ -51,25 +53,71 @@ def test_rms_by_lyapunov_equals_quadrature_of_the_loop_closed_by_python_control(
                                       np.hstack([np.zeros((ny, 1)), lp.Dyu])]),
                            inputs=["w", "u0", "u1"], outputs=[*lp.outputs, *ys])
     kk = control.ss(k.A, k.B, k.C, k.D, inputs=ys, outputs=["u0", "u1"])
-    loop = control.interconnect([open_loop, kk], inplist=["w"], outlist=list(lp.outputs))
-    poles = loop.poles()
-    assert poles.real.max() < 0
+    wk = control.ss(*iso2631.wk_state_space(), inputs=["seat_accel"], outputs=["seat_wk"])
+    out = [*lp.outputs, "seat_wk"]
+    loop = control.interconnect([open_loop, kk, wk], inplist=["w"], outlist=out, outputs=out)
+    assert loop.poles().real.max() < 0
+    P = scipy.linalg.solve_continuous_lyapunov(loop.A, -lp.disturbance_intensity * loop.B @ loop.B.T)
+    rms = dict(zip(loop.output_labels, np.sqrt(np.diag(loop.C @ P @ loop.C.T)), strict=True))
+    names = {"seat_wk_rms": "seat_wk", "force_front_rms": "effort_front", "force_rear_rms": "effort_rear"}
+    return {o: float(rms[names.get(o, o[:-4])]) for o in RMS}
 
-    def power(w: float, row: int, wk: bool = False) -> float:
-        g = loop(1j * w)[row, 0]
-        return float(abs(g * (iso2631.wk_weighting(w / (2 * np.pi)) if wk else 1.0)) ** 2)
 
-    cases = [("heave_accel_rms", "heave_accel", False), ("pitch_accel_rms", "pitch_accel", False),
-             ("travel_front_rms", "travel_front", False), ("tyre_load_rear_rms", "tyre_load_rear", False),
-             ("force_rear_rms", "effort_rear", False), ("seat_wk_rms", "seat_accel", True)]
-    for output, signal, wk in cases:
-        row = lp.outputs.index(signal)
-        # split at the body and wheel modes; the tail beyond 400 rad/s falls as ω⁻² or faster: 1e-9 relative
-        value = (quad(power, 0, 400, args=(row, wk), epsabs=0, epsrel=1e-10, limit=800,
-                      points=[7.0, 13.0, 60.0, 75.0])[0]
-                 + quad(power, 400, np.inf, args=(row, wk), epsabs=0, epsrel=1e-10, limit=400)[0]) / np.pi
-        # two closed-loop realisations (κ ≲ 1e7 with the Kalman filter's fast poles) and quadrature: 1e-6
-        assert rms[output] == pytest.approx(np.sqrt(value), rel=1e-6), output
+def _agrees(rms: dict[str, float], reference: dict[str, float]) -> bool:
+    # the order-16 Padé is all-pass, so it changes only the front-rear cross term, and within 1e-6 of
+    # e^{-jωτ} up to 19 Hz (asserted below); above it the cross term oscillates with period 2π/τ and
+    # nearly cancels. Measured: at most 2.4e-7 (LQG seat Wk); the quadrature's own estimate is 1e-9 and
+    # the Lyapunov rounding (κ ≲ 1e7 with the Kalman filter's fast poles) 1e-9: 1e-6 relative
+    return all(rms[o] == pytest.approx(reference[o], rel=1e-6, abs=1e-12) for o in RMS)
+
+
+@pytest.mark.parametrize("design", ["passive", "lqg"])
+def test_rms_with_the_exact_delay_equals_lyapunov_on_an_order_16_pade_plant(monkeypatch, design) -> None:
+    """The family's RMS outputs (adaptive quadrature on the road plant, the rear road exactly L / V behind)
+    against the order-16 Padé Lyapunov reference (_pade16_rms). LQG: its seat Wk also against ∫ S_Wk df
+    of the ride views' PSD, and the order-8 value it replaced is 1.0 % lower (the loop's Kalman filter
+    models the rear road through that Padé). A rear road without delay fails the comparison."""
+    from workbench.control.stationary import closed_loop_matrices, closed_loop_rms, controller_matrices
+    from workbench.models.spectral import pade_delay
+
+    problem = load_spec(SPEC).build()
+    setup = problem.family.setup(problem)
+    tau = setup.delay
+    A, B, C, D = pade_delay(tau, 16)
+    omega = 2 * np.pi * np.linspace(0.01, 19.0, 4000)
+    R = np.array([(C @ np.linalg.solve(1j * w * np.eye(16) - A, B) + D)[0, 0] for w in omega])
+    assert np.abs(R - np.exp(-1j * omega * tau)).max() < 1e-6  # the reference's delay (2.1e-6 at 20 Hz)
+
+    k = setup.zero_controller() if design == "passive" else _lqg(setup)
+    matrices = controller_matrices(control.ss(k), setup.nmeas, setup.ncon)
+    abscissa, rms = family.stationary_rms(setup, matrices)
+    reference = _pade16_rms(setup, control.ss(k))
+    assert abscissa < 0 and _agrees(rms, reference), {o: rms[o] / reference[o] - 1 for o in RMS if rms[o]}
+    # the requested variance tolerance, halved for the RMS (measured 1e-9)
+    assert 0 < rms["rms_error"] <= family.RMS_RTOL / 2
+
+    lp8 = setup.stochastic_plant()
+    old = closed_loop_rms(lp8, *closed_loop_matrices(lp8, *matrices))
+    if design == "passive":
+        # the order-8 Padé plant of the design: within its delay error (7.4e-4 up to 10 Hz, test_plant;
+        # measured 1.6e-4 on the seat Wk)
+        for o in ("heave_accel", "pitch_accel", "travel_front", "tyre_load_rear"):
+            assert float(old[o]) == pytest.approx(rms[f"{o}_rms"], rel=3e-4), o
+    else:
+        views = family.ride_views(problem.parameters, setup.controller_record(k), FINE)
+        variance = trapezoid(views.seat_wk, FINE)
+        # 6001 log-spaced points over 1e-3–1e3 Hz: the trapezoid's error 1e-6 (test_ride_views), Wk
+        # removes what lies outside; measured 8.8e-7
+        assert variance == pytest.approx(rms["seat_wk_rms"] ** 2, rel=1e-5)
+        # the order-8 Padé loop's heave RMS is 3 % lower: the exact delay is what the output now reports
+        assert float(old["heave_accel"]) < (1 - 1e-2) * rms["heave_accel_rms"]
+
+    # mutation: the rear wheel on the front's road at the same instant (the CSD's cross terms real)
+    exact = family.road_velocity_csd
+    monkeypatch.setattr(family, "road_velocity_csd",
+                        lambda s: (lambda w: np.abs(exact(s)(w)).astype(complex)))
+    _, mutant = family.stationary_rms(setup, matrices)
+    assert not _agrees(mutant, reference)
 
 
 def test_passive_bump_run_is_the_front_run_plus_the_rear_run_lagged_by_the_wheelbase() -> None:

@@ -1,6 +1,6 @@
 """Semi-active designs of the half car through the generic design solver ``semi_active``.
 
-References: the passive design (exact Lyapunov RMS on the white road, ZOH bump run of the LTI loop)
+References: the passive design (exact-delay RMS on the white road, ZOH bump run of the LTI loop)
 with the part of the road the synthesis leaves out (outside 0.2-200 Hz) taken off by quadrature of the
 pitch plane's transfer functions with the exact wheelbase delay; the LQR of the undamped car alone
 (the clipped-optimal law's gain); the SQLite store (round trip); a rerun with the same seeds.
@@ -78,14 +78,13 @@ def test_the_passive_law_is_the_passive_design(tmp_path):
         # the synthesised road lacks the part of the white road outside 0.2-200 Hz (up to 1.2 % of the
         # tyre loads' variance); what remains: 3 Monte Carlo standard errors (a linear car: rounding and
         # the end of the settling transient), the road's linear joins and its line spectrum (a sum over
-        # lines 1/30 Hz apart against the integral) and the Padé [8/8] delay of the LTI plant against
-        # the exact one: measured at most 0.04 % (pitch), 0.1 % allowed
+        # lines 1/30 Hz apart against the integral): measured at most 0.04 % (pitch), 0.1 % allowed
         expected = passive.outputs[name] * np.sqrt(1 - _outside_share(problem, name))
         assert abs(semi.outputs[name] - expected) < 3 * se[name] + 1e-3 * expected, name
     for name, value in passive.outputs.items():
         if name.startswith("bump_") and "effort" not in name:  # the same ZOH run of the same car: rounding
             assert semi.outputs[name] == pytest.approx(value, rel=1e-12), name
-    for name in ("spectral_abscissa", "hinf_norm", "mu_rs_peak", "mu_rp_peak"):
+    for name in ("spectral_abscissa", "hinf_norm", "mu_rs_peak", "mu_rp_peak", "rms_error"):
         assert semi.outputs[name] is None  # not LTI: undefined, shown empty in the design table
 
 

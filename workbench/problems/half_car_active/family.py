@@ -7,10 +7,14 @@ generic design solvers (:mod:`workbench.solvers.control_designs`: ``passive``, `
 ``lqg``) on the family's :class:`HalfCarSetup`, and every design measured the same way
 (:meth:`HalfCarActive.measure_controller`):
 
-- the exact stationary RMS on the spec's ISO 8608 road class at the spec's speed (one Lyapunov
-  equation, :func:`workbench.control.stationary.closed_loop_rms`; the rear road through the Padé
-  delay of the design plant): heave and pitch acceleration, the ISO 2631-1 Wk weighted acceleration at
-  the seat point, both travels, both dynamic tyre loads and both forces;
+- the stationary RMS on the *real* road, not the design plants' Padé approximation
+  (:func:`stationary_rms`): the controller closed on the car's :func:`plant.road_plant` (both road
+  velocities as inputs), the ISO 2631-1 Wk filter in series with the seat acceleration, driven by the
+  spec's ISO 8608 class at its speed with the rear wheel exactly ``L / V`` behind the front
+  (:func:`road_velocity_csd`), integrated over frequency by the adaptive quadrature with an error
+  estimate (:func:`workbench.models.spectral.output_variances`, relative tolerance :data:`RMS_RTOL`
+  on each variance; the estimate is the output ``rms_error``): heave and pitch acceleration, the Wk
+  weighted acceleration at the seat point, both travels, both dynamic tyre loads and both forces;
 - the peak responses over a cosine bump (``road.bump``) met by the front wheel and, ``L / V`` later
   (exactly: the time step divides the delay), by the rear one, by a zero-order-hold simulation of the
   closed loop on the car without the Padé states (:func:`workbench.models.ride.lsim`; the road
@@ -36,7 +40,7 @@ Neither has an H∞ norm, μ or poles: those outputs are undefined (empty in the
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import astuple, dataclass, replace
 from typing import TYPE_CHECKING, Any
 
@@ -74,6 +78,7 @@ if TYPE_CHECKING:  # python-control is imported when a model runs, not when the 
     from workbench.control.mpc import DiscreteModel
     from workbench.control.stationary import LinearPlant
     from workbench.control.uncertainty import UncertainPlant
+    from workbench.models.spectral import CrossSpectrum
     from workbench.problems.half_car_active.plant import HalfCar, HalfCarWeights
 
 SPREAD = Domain(0.0, 1.0, upper_open=True)
@@ -94,6 +99,9 @@ MPC_ROADS = 2
 MPC_ROAD_SECONDS = 30.0
 MPC_ROAD_SETTLE = 5.0
 MPC_ROAD_STEP = 1e-3
+#: Relative tolerance of the adaptive quadrature of each RMS output's variance (:func:`stationary_rms`):
+#: 1e-8 costs about 0.02 s per design (6400 frequencies for the LQG loop).
+RMS_RTOL = 1e-8
 
 
 def _road_class(text: Any) -> str:
@@ -156,7 +164,8 @@ class HalfCarSetup(ControlSetup):
                                self.pade_order)
 
     def stochastic_plant(self) -> LinearPlant:
-        """The loop driven by the white road (unit intensity: the spec's road class), for LQG and the RMS."""
+        """The loop driven by the white road (unit intensity: the spec's road class) through the Padé delay,
+        for LQG and the spectral abscissa (the RMS outputs use the exact delay, :func:`stationary_rms`)."""
         from workbench.problems.half_car_active.plant import stochastic_plant
 
         return stochastic_plant(self.car, self.speed, self.weights, self.pade_order)
@@ -204,6 +213,11 @@ def _rms_outputs() -> tuple[Output, ...]:
         ("tyre_load_front", "N", "front dynamic tyre load"),
         ("tyre_load_rear", "N", "rear dynamic tyre load"),
         ("force_front", "N", "front actuator force"), ("force_rear", "N", "rear actuator force")))
+
+
+#: The adaptive quadrature's error estimate of the LTI RMS outputs (:func:`stationary_rms`).
+RMS_ERROR = Output("rms_error", "", "largest estimated relative error of an RMS output of an LTI design "
+                   "(adaptive quadrature, exact delay)", per_design=True)
 
 
 BUMP_SIGNALS = ("heave_accel", "pitch_accel", "travel_front", "travel_rear", "tyre_load_front",
@@ -271,6 +285,7 @@ class HalfCarActive(ControlFamily):
         Output("mu_rs_peak", "", "peak μ upper bound, robust stability (m_s, I_y real)", per_design=True),
         Output("mu_rp_peak", "", "peak μ upper bound, robust performance", per_design=True),
         *_rms_outputs(),
+        RMS_ERROR,
         *_bump_outputs(),
     )
 
@@ -337,8 +352,9 @@ DESIGN_COLUMNS = tuple(Column(key, heading, unit) for key, heading, unit in (
     ("tyre_load_front_rms", "RMS F_tf", "N"), ("tyre_load_rear_rms", "RMS F_tr", "N"),
     ("force_front_rms", "RMS F_f", "N"), ("force_rear_rms", "RMS F_r", "N"),
     ("bump_heave_accel_peak", "bump peak z̈", "m/s²"), ("bump_travel_front_peak", "bump peak s_f", "m")))
-DESIGN_INTRO = ("The best run of each solver on one loop: exact RMS on the ISO 8608 road (the rear wheel on "
-                "the front's road through the design plant's Padé delay), peaks over a cosine bump simulated "
+DESIGN_INTRO = ("The best run of each solver on one loop: RMS on the ISO 8608 road with the rear wheel "
+                "exactly L / V behind the front (adaptive quadrature; the design plants' Padé delay is for "
+                "the synthesis only), peaks over a cosine bump simulated "
                 "with the exact delay, the nominal weighted H∞ norm and μ with the sprung mass and pitch "
                 "inertia uncertain (< 1: the performance holds for the whole set). The semi-active dampers "
                 "and the MPC are not LTI: their RMS values are means over simulated synthesised roads (the "
@@ -351,19 +367,38 @@ DESIGN_INTRO = ("The best run of each solver on one loop: exact RMS on the ISO 8
 BODY_ROWS = {"heave": "heave_accel", "pitch": "pitch_accel"}
 
 
+def _pitch_csd(speed: float, road_class: str, wheelbase: float,
+               spectrum: Callable[..., np.ndarray]) -> CrossSpectrum:
+    """``ω ↦ spectrum(ω, speed, ISO 8608 road_class, "pitch", wheelbase=wheelbase)`` (one-sided per rad/s,
+    front then rear wheel): :func:`road_tracks.displacement_csd` or :func:`road_tracks.velocity_csd`."""
+    from workbench.models import road_tracks
+
+    road = road_tracks.iso8608_road(road_class)
+
+    def csd(omega: np.ndarray) -> np.ndarray:
+        return spectrum(omega, speed, road, "pitch", wheelbase=wheelbase)
+
+    return csd
+
+
 def elevation_csd(values: Mapping[str, Any]) -> rv.ElevationCsd:
     """The front and rear wheels' road-elevation CSD (one-sided per rad/s) as a function of ω: the spec's
     ISO 8608 class at its speed, the rear wheel on the front's road exactly ``L / V`` later
     (:func:`road_tracks.displacement_csd`, layout ``"pitch"``)."""
     from workbench.models import road_tracks
 
-    speed, wheelbase = float(values["speed"]), car(values).wheelbase
-    road = road_tracks.iso8608_road(str(values["road_class"]))
+    return _pitch_csd(float(values["speed"]), str(values["road_class"]), car(values).wheelbase,
+                      road_tracks.displacement_csd)
 
-    def csd(omega: np.ndarray) -> np.ndarray:
-        return road_tracks.displacement_csd(omega, speed, road, "pitch", wheelbase=wheelbase)
 
-    return csd
+def road_velocity_csd(setup: HalfCarSetup) -> CrossSpectrum:
+    """The front and rear wheels' road-velocity CSD (one-sided per rad/s): the setup's ISO 8608 class at its
+    speed, the rear wheel exactly ``L / V`` behind (:func:`road_tracks.velocity_csd`). Its diagonal is the
+    white ``S_v / 2π`` (``S_v`` the one-sided ISO 8608 velocity PSD per Hz), the stochastic plant's
+    two-sided intensity ``q = S_v / 2`` over ``π``."""
+    from workbench.models import road_tracks
+
+    return _pitch_csd(setup.speed, setup.road_class, setup.car.wheelbase, road_tracks.velocity_csd)
 
 
 def ride_views(values: Mapping[str, Any], controller: ControllerRecord,
@@ -390,19 +425,35 @@ def ride_figures(values: Mapping[str, Any], best: Mapping[str, Result],
 
 
 def stationary_rms(setup: HalfCarSetup, matrices: Sequence[np.ndarray]) -> tuple[float, dict[str, float]]:
-    """The spectral abscissa of the loop on the stochastic plant and the RMS outputs (NaN if unstable)."""
-    from workbench.control.stationary import OutputFilter, closed_loop_matrices, closed_loop_rms
-    from workbench.models import iso2631
+    """The spectral abscissa of the loop on the stochastic plant (the car, the controller and the Padé
+    states) and the RMS outputs with their error estimate ``rms_error`` (all NaN if unstable).
 
-    lp = setup.stochastic_plant()
-    Acl, Bcl, Ccl = closed_loop_matrices(lp, *matrices)
+    The RMS values are those of the real road (module docstring): ``u = K y`` closed on
+    :func:`plant.road_plant` with the Wk filter on ``seat_accel`` (:func:`with_output_filter`), its
+    variances ``∫₀^∞ Re{h S hᴴ} dω`` with ``S`` = :func:`road_velocity_csd` (the exact delay
+    ``e^{-jωL/V}`` in the cross terms) by :func:`workbench.models.spectral.output_variances` (breakpoint
+    ``V / L``, where the cross terms start to oscillate). ``rms_error`` is the largest estimated error of
+    a nonzero variance over twice it (the RMS's relative error)."""
+    from workbench.control.stationary import OutputFilter, closed_loop_matrices, with_output_filter
+    from workbench.models import iso2631, spectral
+    from workbench.problems.half_car_active.plant import road_plant
+
+    Acl, _, _ = closed_loop_matrices(setup.stochastic_plant(), *matrices)
     abscissa = float(np.max(np.linalg.eigvals(Acl).real))
     if abscissa >= 0:
-        return abscissa, {o.name: math.nan for o in _rms_outputs()}
+        return abscissa, {o.name: math.nan for o in (*_rms_outputs(), RMS_ERROR)}
     Af, Bf, Cf, _ = iso2631.wk_state_space()
-    rms = closed_loop_rms(lp, Acl, Bcl, Ccl, filters=[OutputFilter("seat_wk", "seat_accel", Af, Bf, Cf)])
+    lp = with_output_filter(road_plant(setup.car, setup.measurements),
+                            OutputFilter("seat_wk", "seat_accel", Af, Bf, Cf))
+    Acl, Bcl, Ccl = closed_loop_matrices(lp, *matrices)
+    var = spectral.output_variances(Acl, Bcl, Ccl, np.zeros((Ccl.shape[0], Bcl.shape[1])),
+                                    road_velocity_csd(setup), rtol=RMS_RTOL, breakpoints=(1.0 / setup.delay,))
+    rms = dict(zip(lp.outputs, np.sqrt(np.maximum(var.value, 0.0)), strict=True))
+    nonzero = var.value > 0
     names = {"force_front": "effort_front", "force_rear": "effort_rear"}
-    return abscissa, {o.name: float(rms[names.get(o.name[:-4], o.name[:-4])]) for o in _rms_outputs()}
+    out = {o.name: float(rms[names.get(o.name[:-4], o.name[:-4])]) for o in _rms_outputs()}
+    out[RMS_ERROR.name] = float(np.max(var.error[nonzero] / (2 * var.value[nonzero])))
+    return abscissa, out
 
 
 def bump_road(setup: HalfCarSetup, dt: float) -> tuple[np.ndarray, np.ndarray]:

@@ -299,7 +299,8 @@ STOCHASTIC_OUTPUTS = (*PERFORMANCE, "seat_accel")
 
 def stochastic_plant(car: HalfCar, speed: float, weights: HalfCarWeights,
                      pade_order: int = PADE_ORDER) -> LinearPlant:
-    """The loop driven by the white road (unit intensity through ``√q``), for LQG and the exact RMS.
+    """The loop driven by the white road (unit intensity through ``√q``), for LQG: the rear road through the
+    Padé delay (the family's RMS outputs close the controller on :func:`road_plant` with the exact delay).
 
     Performance outputs :data:`STOCHASTIC_OUTPUTS`, the spec's measurements with white sensor noise of
     intensity ``diag(n²)`` (read by a Kalman filter only).
