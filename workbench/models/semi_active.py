@@ -505,7 +505,7 @@ def _named(base: str, corner: str) -> str:
 class _Linear:
     """The exact ZOH discretisation of the linear part of one batch of cars and its output rows."""
 
-    phi: np.ndarray       # (..., m, m): car states (damping c_min at every corner), then 8 per Wk filter
+    phi: np.ndarray       # (..., m, m): car states (damping c_min at every corner), then each filter's
     gamma: np.ndarray     # (..., m, n_road + k): road velocities, then the forces beyond c_min
     out: np.ndarray       # (..., p, n): the outputs from the car states with damping c_min
     feed: np.ndarray      # (..., p, n_road + k): their feedthrough
@@ -513,8 +513,9 @@ class _Linear:
     body: np.ndarray      # (..., k, n)
     wheel: np.ndarray     # (..., k, n)
     c_min: np.ndarray     # (..., k)
-    wk: tuple[str, ...]   # the Wk-weighted outputs, in state order
-    wk_row: np.ndarray    # (8,)
+    weighted: tuple[tuple[str, str], ...]  # (output, ISO 2631-1 weighting) of each filter, in state order
+    filter_rows: tuple[tuple[slice, np.ndarray], ...]  # each filter's states and output row
+    rest: np.ndarray      # (..., n, n_road): the state at rest on a road of unit elevations (modes A·x = 0)
     n: int
     n_road: int
     shape: tuple[int, ...]
@@ -527,17 +528,47 @@ def _rows(x: np.ndarray, rows: np.ndarray) -> np.ndarray:
     return np.matmul(rows, x[..., None])[..., 0]
 
 
-def _linear(car: LinearCar, c_min: np.ndarray, wk: tuple[str, ...], dt: float) -> _Linear:
-    """``(Φ, Γ)`` of the car with damping ``c_min`` (``(..., k)``) and the Wk filters in cascade."""
-    unknown = [o for o in wk if o not in car.outputs]
+def _weighted(wk_outputs: Sequence[str], weighted_outputs: Sequence[tuple[str, str]]
+              ) -> tuple[tuple[str, str], ...]:
+    """The filters asked for: ``(output, "Wk")`` for each of ``wk_outputs``, then ``weighted_outputs``."""
+    pairs = (*((o, "Wk") for o in wk_outputs), *(tuple(pair) for pair in weighted_outputs))
+    bad = [pair for pair in pairs if len(pair) != 2 or pair[1] not in iso2631.WEIGHTINGS]
+    if bad:
+        raise ValueError(f"weighted_outputs must be (output, weighting) pairs, the weighting one of "
+                         f"{', '.join(iso2631.WEIGHTINGS)}; got {bad}")
+    return tuple((str(o), str(w)) for o, w in pairs)
+
+
+def weighted_name(output: str, weighting: str) -> str:
+    """The series (and ``<name>_rms`` statistic) of ``output`` weighted by ``weighting``: ``<output>_wk``,
+    ``<output>_wd``, ..."""
+    return f"{output}_{weighting.lower()}"
+
+
+def _static(A: np.ndarray) -> np.ndarray:
+    """The spectral projector ``Π`` onto the null space of ``A`` (zero for a Hurwitz car): a road that
+    rises by ``r`` at once moves the state by ``B_road r``, of which ``Π B_road r`` stays (the modes no
+    spring or damper restores, e.g. the full car's road warp) and the rest decays."""
+    u, sv, vt = np.linalg.svd(A)
+    zero = sv <= 1e-9 * sv[0]
+    if not np.any(zero):
+        return np.zeros_like(A)
+    right, left = vt[zero].T, u[:, zero]
+    return right @ np.linalg.solve(left.T @ right, left.T)
+
+
+def _linear(car: LinearCar, c_min: np.ndarray, weighted: tuple[tuple[str, str], ...], dt: float) -> _Linear:
+    """``(Φ, Γ)`` of the car with damping ``c_min`` (``(..., k)``) and the ISO 2631-1 filters in cascade."""
+    unknown = [o for o, _ in weighted if o not in car.outputs]
     if unknown:
-        raise ValueError(f"wk_outputs {unknown} are not outputs of the car; allowed: "
+        raise ValueError(f"wk_outputs / weighted_outputs {unknown} are not outputs of the car; allowed: "
                          f"{', '.join(car.outputs)}")
     n, r, k = car.n_states, car.n_road, len(car.corners)
     shape = np.broadcast_shapes(car.shape, c_min.shape[:-1])
-    Af, Bf, Cf, _ = iso2631.wk_state_space()
-    Af, Bf = np.asarray(Af, dtype=float), np.asarray(Bf, dtype=float)
-    m = n + 8 * len(wk)
+    filters = [tuple(np.asarray(a, dtype=float) for a in iso2631.weighting_state_space(w))
+               for _, w in weighted]
+    starts = np.cumsum([n, *(f[0].shape[0] for f in filters)])
+    m = int(starts[-1])
     relative = car.relative_velocity
     # the damping c_min at every corner: u_i = -c_i v_rel_i in the force columns
     damped = -(c_min[..., :, None] * relative)  # (..., k, n)
@@ -546,18 +577,20 @@ def _linear(car: LinearCar, c_min: np.ndarray, wk: tuple[str, ...], dt: float) -
     phi = np.empty(shape + (m, m))
     gamma = np.empty(shape + (m, r + k))
     A, B, out_b, D = (np.broadcast_to(a, shape + a.shape[-2:]) for a in (A, car.B, out, car.D))
-    rows = [car.outputs.index(o) for o in wk]
+    rows = [car.outputs.index(o) for o, _ in weighted]
+    slices = [slice(int(a), int(b)) for a, b in zip(starts[:-1], starts[1:], strict=True)]
+    rest = np.empty(shape + (n, r))
     for idx in np.ndindex(shape):
+        rest[idx] = _static(A[idx]) @ B[idx][:, :r]
         Aa, Ba = np.zeros((m, m)), np.zeros((m, r + k))
         Aa[:n, :n], Ba[:n] = A[idx], B[idx]
-        for j, row in enumerate(rows):
-            s = slice(n + 8 * j, n + 8 * j + 8)
+        for (Af, Bf, _, _), row, s in zip(filters, rows, slices, strict=True):
             Aa[s, :n], Aa[s, s], Ba[s] = Bf @ out_b[idx][row:row + 1], Af, Bf @ D[idx][row:row + 1]
         phi[idx], gamma[idx] = ride.discretise(Aa, Ba, dt)
     if not shape:  # one car: plain matrices (the fast path of _rows and the time loop)
-        phi, gamma = phi.reshape(m, m), gamma.reshape(m, r + k)
-    return _Linear(phi, gamma, out, car.D, relative, car.body_velocity, car.wheel_velocity, c_min, wk,
-                   np.asarray(Cf[0], dtype=float), n, r, shape)
+        phi, gamma, rest = phi.reshape(m, m), gamma.reshape(m, r + k), rest.reshape(n, r)
+    return _Linear(phi, gamma, out, car.D, relative, car.body_velocity, car.wheel_velocity, c_min, weighted,
+                   tuple((s, f[2][0]) for s, f in zip(slices, filters, strict=True)), rest, n, r, shape)
 
 
 def _check_step(lin: _Linear, c_max: np.ndarray, dt: float) -> None:
@@ -614,7 +647,7 @@ def _stacked(dampers: Sequence[SemiActiveDamper], key: str) -> np.ndarray:
 
 
 def _steps(lin: _Linear, laws: Sequence[DamperLaw], dampers: Sequence[SemiActiveDamper],
-           velocity: np.ndarray) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+           velocity: np.ndarray, start: np.ndarray | None = None) -> Iterator[tuple[np.ndarray, np.ndarray]]:
     """Time loop: yields chunks ``(X, c)`` of states at the start of each step ``(L, *batch, m)`` and
     damper coefficients ``(L, *batch, k)``, about 32 MB each. ``velocity`` is ``(N, *batch_road,
     n_road)``, time first."""
@@ -626,6 +659,8 @@ def _steps(lin: _Linear, laws: Sequence[DamperLaw], dampers: Sequence[SemiActive
               for i, (law, d) in enumerate(zip(laws, dampers, strict=True))]
     shape = np.broadcast_shapes(base, *(np.shape(p) for p in probes))
     x = np.zeros(shape + (m,))
+    if start is not None:  # the car's states at the start (the filters' at rest)
+        x[..., :lin.n] = start
     batched = lin.phi.ndim > 2
     phi_t = None if batched else lin.phi.T.copy()
     g_road, g_force = lin.gamma[..., :r], lin.gamma[..., r:]
@@ -656,8 +691,8 @@ def _steps(lin: _Linear, laws: Sequence[DamperLaw], dampers: Sequence[SemiActive
 
 def _series(lin: _Linear, car: LinearCar, X: np.ndarray, coefficient: np.ndarray,
             velocity: np.ndarray) -> dict[str, np.ndarray]:
-    """The series of a chunk (time first): every output, its Wk-weighted value for :attr:`_Linear.wk`
-    (``<output>_wk``), and per corner the damper force, coefficient, absorbed power and relative
+    """The series of a chunk (time first): every output, its weighted values for :attr:`_Linear.weighted`
+    (:func:`weighted_name`), and per corner the damper force, coefficient, absorbed power and relative
     velocity (``force_<corner>``, ...)."""
     xc = X[..., :lin.n]
     v = _rows(xc, lin.relative)
@@ -668,8 +703,8 @@ def _series(lin: _Linear, car: LinearCar, X: np.ndarray, coefficient: np.ndarray
     velocity = velocity.reshape(velocity.shape[:1] + (1,) * (X.ndim - velocity.ndim) + velocity.shape[1:])
     y = _rows(xc, lin.out) + _rows(extra, lin.feed[..., :, r:]) + _rows(velocity, lin.feed[..., :, :r])
     out = {name: y[..., i] for i, name in enumerate(car.outputs)}
-    for j, name in enumerate(lin.wk):
-        out[f"{name}_wk"] = X[..., lin.n + 8 * j:lin.n + 8 * j + 8] @ lin.wk_row
+    for (name, weighting), (s, row) in zip(lin.weighted, lin.filter_rows, strict=True):
+        out[weighted_name(name, weighting)] = X[..., s] @ row
     for i, corner in enumerate(car.corners):
         out |= {_named("force", corner): force[..., i], _named("coefficient", corner): coefficient[..., i],
                 _named("power", corner): coefficient[..., i] * v[..., i] ** 2,
@@ -687,7 +722,8 @@ class CarSimulation:
         Time (s), ``(N,)``.
     series
         Name → ``(..., N)``: every output of the car (SI), ``<output>_wk`` (ISO 2631-1 Wk weighted, of
-        the ``wk_outputs``), and per corner ``force_<corner>`` (damper force on the body, N),
+        the ``wk_outputs``; ``<output>_wd`` ... of ``weighted_outputs``, :func:`weighted_name`), and per
+        corner ``force_<corner>`` (damper force on the body, N),
         ``coefficient_<corner>`` (N·s/m), ``power_<corner>`` (absorbed power ``c v_rel²``, W, Eq. 4.1)
         and ``relative_velocity_<corner>`` (m/s); an unnamed corner drops the suffix.
     """
@@ -706,7 +742,8 @@ def _road_velocity(car: LinearCar, road_velocity: Any) -> np.ndarray:
 
 def simulate_car(car: LinearCar, law: DamperLaw | Sequence[DamperLaw],
                  damper: SemiActiveDamper | Sequence[SemiActiveDamper], road_velocity: Any, dt: float, *,
-                 wk_outputs: Sequence[str] = ()) -> CarSimulation:
+                 wk_outputs: Sequence[str] = (),
+                 weighted_outputs: Sequence[tuple[str, str]] = ()) -> CarSimulation:
     """A linear car with a semi-active damper at each corner, driven by road velocities held over each step.
 
     The linear part is the car with the damping ``c_min`` at every corner and the ISO 2631-1 Wk filter
@@ -727,6 +764,10 @@ def simulate_car(car: LinearCar, law: DamperLaw | Sequence[DamperLaw],
         Step (s).
     wk_outputs
         Outputs to weight by ISO 2631-1 Wk (series ``<output>_wk``).
+    weighted_outputs
+        ``(output, weighting)`` pairs, the weighting a key of :data:`iso2631.WEIGHTINGS` (series
+        :func:`weighted_name`, e.g. ``<output>_wd``): the filter of :func:`iso2631.weighting_state_space`
+        in cascade, discretised with the car.
 
     Returns
     -------
@@ -742,7 +783,7 @@ def simulate_car(car: LinearCar, law: DamperLaw | Sequence[DamperLaw],
     laws, dampers = _check_law(law, damper, len(car.corners))
     dt = _time_step(dt)
     w = _road_velocity(car, road_velocity)
-    lin = _linear(car, _stacked(dampers, "c_min"), tuple(wk_outputs), dt)
+    lin = _linear(car, _stacked(dampers, "c_min"), _weighted(wk_outputs, weighted_outputs), dt)
     _check_step(lin, _stacked(dampers, "c_max"), dt)
     time_first = np.moveaxis(w, -2, 0)
     chunks, done = [], 0
@@ -864,6 +905,18 @@ def delay_steps(delays: Sequence[float], dt: float) -> tuple[int, ...]:
     return tuple(out)
 
 
+def check_tracks(tracks: Sequence[int], n_road: int, track_width: float | None) -> tuple[int, ...]:
+    """The track of each of ``n_road`` road inputs, 0 (left) or 1 (right); a right track needs a
+    ``track_width`` (m, finite, > 0). ``ValueError`` (one line) otherwise."""
+    tracks = tuple(tracks)
+    if len(tracks) != n_road or not all(isinstance(t, int | np.integer) and t in (0, 1) for t in tracks):
+        raise ValueError(f"tracks must give track 0 (left) or 1 (right) for each of the {n_road} road "
+                         f"inputs, got {tracks!r}")
+    if 1 in tracks and not (track_width is not None and np.isfinite(track_width) and track_width > 0):
+        raise ValueError(f"two road tracks need a track_width (m, finite, > 0), got {track_width!r}")
+    return tuple(int(t) for t in tracks)
+
+
 def delayed(velocity: np.ndarray, lags: Sequence[int], periodic: bool) -> np.ndarray:
     """``(..., N)`` road velocity of the first wheel → ``(..., N, len(lags))``: input ``j`` is the same
     road ``lags[j]`` steps later, wrapped round a periodic road or zero before the start."""
@@ -932,6 +985,31 @@ def iso8608_road_velocity(road_class: str, speed: float, seeds: Sequence[int], *
     return np.array(out)
 
 
+def two_track_road_velocity(road_class: str, speed: float, seeds: Sequence[int], *, duration: float,
+                            dt: float, track_width: float, band: tuple[float, float] = (0.01, 10.0),
+                            coherence: str = "isotropic") -> np.ndarray:
+    """Road velocity ``(n_seeds, N, 2)`` (m/s; left, right track) of periodic two-track ISO 8608 profiles.
+
+    Seed ``s`` makes the tracks ``road_tracks.synthesize_tracks(iso8608_road(road_class), track_width,
+    speed * duration, speed * dt, np.random.default_rng(s), band, coherence)``: each track the class's
+    PSD, the left/right coherency ``ρ(n)`` of ``coherence`` (:func:`road_tracks.coherency`; isotropic:
+    Kamash & Robson 1978) a track width ``B`` apart. As :func:`iso8608_road_velocity`, the velocity of
+    step ``k`` is ``(z[k+1] - z[k]) / dt`` with ``z[N] = z[0]``.
+    """
+    from workbench.models import road_tracks
+
+    speed = _positive(speed, "speed")
+    duration, dt = _positive(duration, "duration"), _time_step(dt)
+    spectrum = road_tracks.iso8608_road(road_class)
+    out = []
+    for s in _seeds(seeds):
+        t = road_tracks.synthesize_tracks(spectrum, track_width, speed * duration, speed * dt,
+                                          np.random.default_rng(s), band, coherence)
+        z = np.stack([t.left, t.right], axis=-1)
+        out.append(np.diff(np.concatenate([z, z[:1]]), axis=0) / dt)
+    return np.array(out)
+
+
 def _seeds(seeds: Sequence[int]) -> tuple[int, ...]:
     seeds = tuple(seeds)
     if not seeds or not all(isinstance(s, int | np.integer) and s >= 0 for s in seeds):
@@ -941,17 +1019,24 @@ def _seeds(seeds: Sequence[int]) -> tuple[int, ...]:
 
 def random_ride_car(car: LinearCar, law: DamperLaw | Sequence[DamperLaw],
                     damper: SemiActiveDamper | Sequence[SemiActiveDamper], *, road_class: str, speed: float,
-                    seeds: Sequence[int], delays: Sequence[float] | None = None, duration: float = 30.0,
-                    dt: float = 1e-3, settle: float = 5.0, band: tuple[float, float] = (0.01, 10.0),
-                    wk_outputs: Sequence[str] = ()) -> RandomRide:
+                    seeds: Sequence[int], delays: Sequence[float] | None = None,
+                    tracks: Sequence[int] | None = None, track_width: float | None = None,
+                    coherence: str = "isotropic", duration: float = 30.0, dt: float = 1e-3,
+                    settle: float = 5.0, band: tuple[float, float] = (0.01, 10.0),
+                    wk_outputs: Sequence[str] = (),
+                    weighted_outputs: Sequence[tuple[str, str]] = ()) -> RandomRide:
     """RMS responses and mean damper powers of a linear car on ISO 8608 roads, with Monte-Carlo errors.
 
-    Each seed's road (:func:`iso8608_road_velocity`) is periodic with period ``duration``; road input
-    ``j`` of the car sees it ``delays[j]`` seconds later (a wheel ``x`` metres behind the first at
+    Each seed's road (:func:`iso8608_road_velocity`; with two tracks :func:`two_track_road_velocity`)
+    is periodic with period ``duration``; road input ``j`` of the car sees its track ``tracks[j]``
+    ``delays[j]`` seconds later (a wheel ``x`` metres behind the first at
     ``x / V``; each delay a whole number of steps, so the rear road is exactly the front one). The
     car runs ``settle`` seconds of it (the end of the period, wrapped) and then one whole period, over
     which the statistics are taken — so the start transient is gone and every frequency line of the
-    road counts exactly once.
+    road counts exactly once. A car with modes no spring or damper restores (``A x = 0``: the full car's
+    road warp) starts on them at the road's static state, ``Π B_road r(0)`` (``Π`` the projector onto
+    ``A``'s null space, ``r(0)`` the elevations under the wheels at the start), so they carry the road's
+    stationary warp and no offset from a start at rest; a car with none (``Π = 0``) starts at rest.
 
     Parameters
     ----------
@@ -959,8 +1044,14 @@ def random_ride_car(car: LinearCar, law: DamperLaw | Sequence[DamperLaw],
         As :func:`simulate_car`.
     delays
         Per road input (s, >= 0); default all zero.
+    tracks
+        Per road input, its track: 0 (left) or 1 (right); default all 0 (one track). With a 1, the two
+        tracks are synthesised together ``track_width`` apart (m) with the left/right ``coherence``
+        (:data:`road_tracks.COHERENCE_MODELS`).
     wk_outputs
         Outputs whose ISO 2631-1 Wk-weighted RMS is wanted (``<output>_wk_rms``).
+    weighted_outputs
+        ``(output, weighting)`` pairs (:func:`simulate_car`): statistics ``<weighted_name>_rms``.
 
     Returns
     -------
@@ -973,9 +1064,11 @@ def random_ride_car(car: LinearCar, law: DamperLaw | Sequence[DamperLaw],
     Batching: the seeds are the last batch axis; parameters (car, dampers, laws) broadcast against it,
     so candidates go on a leading axis as columns, e.g. ``Skyhook(c_sky=c[:, None])`` with ``c`` of
     shape ``(P,)`` gives statistics of shape ``(P, n_seeds)``. The synthesis of :func:`road.synthesize`
-    fixes the amplitude of every frequency line and randomises only its phase, so for a *linear* car
-    the mean square over one period does not depend on the seed (the standard error of the passive car
-    is rounding error); the spread across seeds of a semi-active car comes from its nonlinearity. The
+    fixes the amplitude of every frequency line and randomises only its phase, so for a *linear* car on
+    one track the mean square over one period does not depend on the seed (the standard error of the
+    passive car is rounding error); the spread across seeds of a semi-active car comes from its
+    nonlinearity. On two tracks the right one's part independent of the left has random amplitudes too
+    (:func:`road_tracks.synthesize_tracks`), so even a linear car's mean square varies by seed. The
     mean square differs from the white-velocity value by what lies outside ``speed * band`` (Hz).
     """
     laws, dampers = _check_law(law, damper, len(car.corners))
@@ -985,19 +1078,30 @@ def random_ride_car(car: LinearCar, law: DamperLaw | Sequence[DamperLaw],
     lags = delay_steps((0.0,) * car.n_road if delays is None else tuple(delays), dt)
     if len(lags) != car.n_road:
         raise ValueError(f"delays must give one delay per road input ({car.n_road}), got {len(lags)}")
-    w = iso8608_road_velocity(road_class, speed, seeds, duration=duration, dt=dt, band=band)
+    tracks = check_tracks((0,) * car.n_road if tracks is None else tracks, car.n_road, track_width)
+    if 1 in tracks:
+        w = two_track_road_velocity(road_class, speed, seeds, duration=duration, dt=dt,
+                                    track_width=track_width, band=band, coherence=coherence)
+    else:
+        w = iso8608_road_velocity(road_class, speed, seeds, duration=duration, dt=dt, band=band)[..., None]
     n = w.shape[1]
     lead = int(round(settle / dt))
-    # the period's last `lead` steps, then the whole period
-    roads = delayed(w, lags, periodic=True)[:, np.arange(-lead, n) % n]
-    lin = _linear(car, _stacked(dampers, "c_min"), tuple(wk_outputs), dt)
+    # each input its track, delayed; the period's last `lead` steps, then the whole period
+    columns = [delayed(w[..., t], (lag,), periodic=True)[..., 0] for t, lag in zip(tracks, lags, strict=True)]
+    roads = np.stack(columns, axis=-1)[:, np.arange(-lead, n) % n]
+    lin = _linear(car, _stacked(dampers, "c_min"), _weighted(wk_outputs, weighted_outputs), dt)
     _check_step(lin, _stacked(dampers, "c_max"), dt)
-    squared = (*car.outputs, *(f"{o}_wk" for o in lin.wk), *(_named("force", c) for c in car.corners))
+    # the elevation under each input at the start (the profiles have no mean), for the modes that never settle
+    z = dt * np.concatenate([np.zeros_like(w[:, :1]), np.cumsum(w[:, :-1], axis=1)], axis=1)
+    z -= z.mean(axis=1, keepdims=True)
+    start = np.stack([z[:, (-lead - lag) % n, t] for t, lag in zip(tracks, lags, strict=True)], axis=-1)
+    squared = (*car.outputs, *(weighted_name(*f) for f in lin.weighted),
+               *(_named("force", c) for c in car.corners))
     powers = tuple(_named("power", c) for c in car.corners)
     sums: dict[str, Any] = dict.fromkeys((*squared, *powers), 0.0)
     done = 0
     time_first = np.moveaxis(roads, 1, 0)
-    for X, c in _steps(lin, laws, dampers, time_first):
+    for X, c in _steps(lin, laws, dampers, time_first, _rows(start, lin.rest)):
         keep = slice(max(lead - done, 0), None)
         series = _series(lin, car, X[keep], c[keep], time_first[done:done + len(c)][keep])
         done += len(c)

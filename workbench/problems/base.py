@@ -33,7 +33,7 @@ if TYPE_CHECKING:  # python-control is imported when a design is set up, not whe
     from workbench.control.fixed_structure import FixedStructure
     from workbench.control.mpc import DiscreteModel
     from workbench.control.stationary import LinearPlant
-    from workbench.models.semi_active import LinearCar
+    from workbench.models.semi_active import DamperLaw, LinearCar, RandomRide, SemiActiveDamper
     from workbench.result import ControllerRecord, Design, Result
 
 Sense = Literal["min", "max"]
@@ -314,7 +314,7 @@ class Family:
         return {o.name: o for o in cls.outputs}[name]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class SemiActiveModel:
     """What a family declares for semi-active damper designs (:meth:`ControlSetup.semi_active_model`).
 
@@ -328,28 +328,57 @@ class SemiActiveModel:
         damper range a design preset leaves unset.
     optimal_plant
         The car's stochastic model for the clipped-optimal law (a
-        :class:`workbench.control.stationary.LinearPlant`): its first ``car.n_states`` states are the
-        car's (any further states model the road, e.g. a delay), its controls the corner forces (the
-        whole damper force), its named outputs those a preset's ``output_weights`` weight.
+        :class:`workbench.control.stationary.LinearPlant`): its first states are the car's (or, with
+        ``plant_states``, ``T x`` of the car's state ``x``), any further states model the road (e.g. a
+        delay); its controls the corner forces (the whole damper force), its named outputs those a
+        preset's ``output_weights`` weight.
     delays
-        Delay of each road input of ``car`` behind the first (s): a step ``dt`` of the simulation
-        must divide every one.
+        Delay of each road input of ``car`` behind the first wheel on its track (s): a step ``dt`` of the
+        simulation must divide every one.
+    tracks
+        The track of each road input: 0 (left, or the only one) or 1 (right); default all 0, one track
+        (every input the same profile at its delay). With two, the tracks are synthesised ``track_width``
+        (m) apart with the left/right ``coherence`` (:func:`workbench.models.road_tracks.coherency`).
+    plant_states
+        ``T`` (``(m, car.n_states)``): the optimal plant's first ``m`` states are ``T x`` (e.g. reduced
+        coordinates of a car with a mode no force reaches); None: ``T = I``. The clipped-optimal law's gain
+        on the car is the LQR gain on those ``m`` states times ``T``.
     """
 
     car: LinearCar
     damping: tuple[float, ...]
     optimal_plant: LinearPlant
     delays: tuple[float, ...]
+    tracks: tuple[int, ...] = ()
+    track_width: float | None = None
+    coherence: str = "isotropic"
+    plant_states: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        k = len(self.car.corners)
+        from workbench.models.semi_active import check_tracks
+
+        k, n = len(self.car.corners), self.car.n_states
         object.__setattr__(self, "damping", tuple(float(c) for c in self.damping))
         object.__setattr__(self, "delays", tuple(float(d) for d in self.delays))
+        tracks = check_tracks(self.tracks or (0,) * self.car.n_road, self.car.n_road, self.track_width)
+        object.__setattr__(self, "tracks", tracks)
+        T = np.eye(n) if self.plant_states is None else np.asarray(self.plant_states, dtype=float)
+        object.__setattr__(self, "plant_states", T)
         if (len(self.damping), len(self.delays)) != (k, self.car.n_road) or \
-                self.optimal_plant.Bu.shape[1] != k or self.optimal_plant.n_states < self.car.n_states:
+                self.optimal_plant.Bu.shape[1] != k or T.ndim != 2 or T.shape[1] != n or \
+                self.optimal_plant.n_states < T.shape[0]:
             raise ValueError(f"a semi-active model of {k} corners and {self.car.n_road} road inputs needs "
                              "one damping per corner, one delay per road input and a plant with the car's "
-                             "states first and one control per corner")
+                             "states (or plant_states of them) first and one control per corner")
+
+    def random_ride(self, laws: Sequence[DamperLaw], dampers: Sequence[SemiActiveDamper],
+                    **options: Any) -> RandomRide:
+        """:func:`workbench.models.semi_active.random_ride_car` of the car on the model's roads (its
+        delays, tracks, track width and coherence); ``options`` are the rest of its keywords."""
+        from workbench.models.semi_active import random_ride_car
+
+        return random_ride_car(self.car, laws, dampers, delays=self.delays, tracks=self.tracks,
+                               track_width=self.track_width, coherence=self.coherence, **options)
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -21,6 +21,8 @@ LQR force of the model's stochastic plant restricted to the car's states: the
 plant's other states (a road delay) are driven by the road alone, so the block of
 the LQR gain on the car's states is the LQR of the car alone (the Riccati equation
 is block triangular); the rest would be a preview of the road the damper cannot use.
+A model whose plant carries the car in other coordinates (``plant_states``: ``T x``,
+e.g. the full car without its road-warp mode) gets the gain ``K T`` on the car.
 
 A family may let a design preset choose some of its parameters for the design
 (:attr:`ControlFamily.design_parameters`: the suspension's blend ``beta``, so
@@ -501,8 +503,9 @@ def _semi_active(problem: Problem, options: Mapping[str, Any],
         _names("semi_active", "output_weights", options["output_weights"], plant.outputs,
                f"an output of {problem.family.name}'s semi-active plant")
         lqr = lqr_design(plant, options["output_weights"])
-        state_gain = tuple(map(tuple, lqr.gain[:, :model.car.n_states]))
-        reported = {"lqr_cost": lqr.cost, "lqr_states_dropped": plant.n_states - model.car.n_states}
+        T = model.plant_states  # the plant's first states are T x of the car's (the identity by default)
+        state_gain = tuple(map(tuple, lqr.gain[:, :T.shape[0]] @ T))
+        reported = {"lqr_cost": lqr.cost, "lqr_states_dropped": plant.n_states - T.shape[0]}
     c_min, c_max = every("c_min"), every("c_max")
     bad = [c for c, lo, hi in zip(model.car.corners, c_min, c_max, strict=True) if lo > hi]
     if bad:

@@ -24,9 +24,20 @@ family's :class:`FullCarSetup`, and every LTI design measured the same way
 - the nominal weighted H∞ norm and μ upper bounds (real sprung-mass, pitch- and roll-inertia blocks,
   complex performance block) over frequency.
 
-An MPC design (``design.mpc``, not LTI) is measured by simulation only (:func:`mpc_metrics`): the same
-bump, and a synthesised two-track road (:func:`workbench.models.road_tracks.synthesize_tracks`) for its
-RMS values; its linear outputs (H∞, μ, spectral abscissa) are undefined.
+Two kinds of design are not LTI and are measured by simulation, in the same output names; their linear
+outputs (H∞, μ, spectral abscissa) are undefined:
+
+- **semi-active dampers** (the design solver ``semi_active`` on :meth:`FullCarSetup.semi_active_model`:
+  the car without its four dampers, a semi-active damper per corner; :func:`semi_active_metrics`): the
+  RMS values are the mean over the design's seeds of a Monte Carlo on synthesised periodic two-track
+  ISO 8608 roads (:func:`workbench.models.semi_active.random_ride_car`: the left and right tracks with
+  the spec's coherency over the mean track, the rear wheels in the front ones' tracks exactly ``L / V``
+  later), with their standard errors; the bump peaks on the same bump and grid as the LTI designs. The
+  force columns are then the damper's whole force (an active design's are the actuator's, beside the
+  passive damper);
+- **MPC** (``design.mpc``; :func:`mpc_metrics`): the same bump, and :data:`MPC_ROADS` synthesised
+  two-track roads (:func:`workbench.models.road_tracks.synthesize_tracks`, seeds from the run's seed)
+  for its RMS values, with their standard errors.
 """
 
 from __future__ import annotations
@@ -50,6 +61,7 @@ from workbench.problems.base import (
     Output,
     Parameter,
     Problem,
+    SemiActiveModel,
     names_parser,
     weight_parser,
 )
@@ -94,6 +106,8 @@ BUMP_SETTLE = 3.0  # s of simulation after the rear wheel leaves the bump
 #: rising like ω²: with full_car_ride's grid the LQG design's RMS travel came out 1.1 % low.
 GRID_F_MIN = 0.005
 MPC_SETTLING = 2.0  # s of the MPC's road record left out of its RMS values (the response from rest)
+#: How many synthesised roads an MPC's RMS values are the mean of (``road_seeds(run seed, MPC_ROADS)``).
+MPC_ROADS = 2
 #: The car's parameters, taken from the passive family (same names, defaults and domains).
 _CAR_NAMES = ("sprung_mass", "pitch_inertia", "roll_inertia", "cog_to_front_axle", "cog_to_rear_axle",
               "front_track", "rear_track", "spring_stiffness_front", "spring_stiffness_rear", "damping_front",
@@ -168,6 +182,29 @@ class FullCarSetup(ControlSetup):
     def mpc_model(self, dt: float) -> DiscreteModel:
         """The MPC's prediction model at ``dt`` (:func:`prediction_model`)."""
         return prediction_model(self.car, dt)
+
+    def semi_active_model(self) -> SemiActiveModel:
+        """The car without its dampers, a semi-active corner each (FL, FR, RL, RR; the anti-roll bars kept):
+        :func:`full_car.actuated_state_space` on the four road velocities, the left wheels on track 0 and
+        the right ones on track 1 (the mean track apart, the spec's coherency), the rear wheels ``L / V``
+        later; the spec's damping as the passive one; for the clipped-optimal law the stochastic plant of
+        the undamped car, whose first states are the reduced coordinates ``R x`` (:func:`plant.warp_split`:
+        the road warp, which no force reaches, split off)."""
+        from workbench.models import full_car
+        from workbench.models.semi_active import LinearCar
+        from workbench.problems.full_car_active.plant import stochastic_plant, warp_split
+
+        undamped = replace(self.car, csf=0.0, csr=0.0)
+        car = LinearCar.from_state_space(*full_car.actuated_state_space(undamped), states=full_car.STATES,
+                                         outputs=full_car.OUTPUTS, corners=CORNERS,
+                                         wheel_states=tuple(f"wheel_velocity_{c}" for c in CORNERS),
+                                         damper_outputs=tuple(f"damper_velocity_{c}" for c in CORNERS))
+        v, tau = self.values, self.road.delay
+        return SemiActiveModel(car, (self.car.csf, self.car.csf, self.car.csr, self.car.csr),
+                               stochastic_plant(undamped, self.road, self.weights), (0.0, 0.0, tau, tau),
+                               tracks=(0, 1, 0, 1),
+                               track_width=0.5 * (float(v["front_track"]) + float(v["rear_track"])),
+                               coherence=str(v["coherence"]), plant_states=warp_split(undamped).R)
 
 
 def prediction_model(car: FullCarParams, dt: float) -> DiscreteModel:
@@ -338,6 +375,10 @@ class FullCarActive(ControlFamily):
         metrics, response, reported = mpc_metrics(setup, design.mpc, seed)
         return metrics, replace(design, time_response=response, reported={**design.reported, **reported})
 
+    def measure_semi_active(self, setup: FullCarSetup, design: Design) -> tuple[dict[str, Any], Design]:
+        """A semi-active design by simulation (:func:`semi_active_metrics`)."""
+        return semi_active_metrics(setup, design)
+
     def design_section(self, problem: Problem, results: Any) -> DesignSection | None:
         """The designs side by side: the table, the bump responses, the ride views of the LTI designs
         (:func:`ride_figures`) and μ_RP over frequency."""
@@ -366,10 +407,13 @@ DESIGN_COLUMNS = tuple(Column(key, heading, unit) for key, heading, unit in (
     ("bump_heave_accel_peak", "bump z̈", "m/s²"), ("bump_roll_accel_peak", "bump φ̈", "rad/s²"),
     ("bump_travel_peak", "bump s", "m"), ("bump_force_peak", "bump F", "N")))
 DESIGN_INTRO = ("The best run of each solver on one loop: exact RMS on the two-track ISO 8608 road "
-                "(isotropic coherency, exact delay; an MPC's by simulating a synthesised road), peaks over a "
-                "cosine bump under the left wheels simulated with the exact delay, the nominal weighted H∞ "
-                "norm and μ with the sprung mass, pitch and roll inertia uncertain (< 1: the performance "
-                "holds for the whole set).")
+                "(isotropic coherency, exact delay), peaks over a cosine bump under the left wheels "
+                "simulated with the exact delay, the nominal weighted H∞ norm and μ with the sprung mass, "
+                "pitch and roll inertia uncertain (< 1: the performance holds for the whole set). The "
+                "semi-active dampers and the MPC are not LTI: their RMS values are means over simulated "
+                "synthesised two-track roads (seeds and standard errors in each run's design record), and "
+                "they have no H∞ norm or μ (—). The force columns are the actuator's force beside the "
+                "passive damper, or the semi-active damper's whole force.")
 
 
 # ------------------------------------------------------------------ metrics
@@ -621,12 +665,83 @@ def mpc_road(setup: FullCarSetup, dt: float, seconds: float, seed: int) -> np.nd
     return np.diff(z, axis=0) / dt
 
 
-def mpc_metrics(setup: FullCarSetup, design: MpcDesign, seed: int
-                ) -> tuple[dict[str, float], SampledResponse, dict[str, float]]:
-    """Every output for an MPC design by simulation: the bump peaks, the RMS values over a synthesised
-    road of ``mpc_road_seconds`` (the first :data:`MPC_SETTLING` s left out; seat axes ISO-weighted by
-    :func:`iso2631.weighted_signal`), and the QP statistics. The linear outputs are NaN (stored as None)."""
+def _monte_carlo(setup: FullCarSetup, per_road: Sequence[Mapping[str, float]]
+                 ) -> tuple[dict[str, float], dict[str, float]]:
+    """The family's RMS outputs (:func:`summarise`) of the mean over the roads of each signal's RMS, and
+    their standard errors ``s / sqrt(n)``, ``s`` the sample standard deviation of each road's own
+    summary. (Summarising the mean, not averaging each road's summary: the mean of the worse corner's
+    RMS per road would be biased up by the roads' scatter between two equal corners.)"""
+    names = per_road[0].keys()
+    mean = {name: float(np.mean([r[name] for r in per_road])) for name in names}
+    each = [summarise(setup, r) for r in per_road]
+    return summarise(setup, mean), {name: float(np.std([e[name] for e in each], ddof=1) / np.sqrt(len(each)))
+                                    for name in each[0]}
+
+
+def _not_lti(outputs: Mapping[str, float]) -> dict[str, float]:
+    """Every family output: ``outputs``, NaN for the LTI ones (poles, H∞ norm, μ)."""
+    return {o.name: float(outputs.get(o.name, math.nan)) for o in FullCarActive.outputs}
+
+
+def _seat_filters() -> tuple[tuple[str, str], ...]:
+    """``(car output, ISO 2631-1 weighting)`` of each seat axis of :data:`SEAT_AXES`, in its order."""
     from workbench.models import iso2631
+
+    return tuple((row, iso2631.SEATED_AXES[axis].weighting) for axis, row in SEAT_AXES)
+
+
+def semi_active_metrics(setup: FullCarSetup, design: Design) -> tuple[dict[str, float], Design]:
+    """The outputs of a semi-active design (``design.semi_active``), measured by simulation, and the design
+    with its bump response and Monte-Carlo statistics.
+
+    RMS values: each signal's RMS over one road period after ``settle`` of
+    :meth:`SemiActiveModel.random_ride` (two tracks, the spec's class, speed and coherency; the seat axes
+    weighted by their ISO 2631-1 filters in the simulation), averaged over the design's seeds and
+    summarised as the LTI designs (:func:`summarise`: the worse corner per axle, the VTV;
+    :func:`_monte_carlo`); their standard errors and the mean damper powers go to ``reported``. Bump
+    peaks: the LTI designs' bump on the same grid (:func:`bump_road`). The LTI outputs are undefined."""
+    from workbench.models.semi_active import simulate_car, weighted_name
+
+    record = design.semi_active
+    model = setup.semi_active_model()
+    if record.corners != model.car.corners:
+        raise ValueError(f"a semi-active design for corners {record.corners} on a car with corners "
+                         f"{model.car.corners}")
+    laws, dampers = record.laws(), record.dampers()
+    road_class = str(setup.values["road_class"])
+    ride = model.random_ride(laws, dampers, road_class=road_class, speed=setup.speed, seeds=record.seeds,
+                             duration=record.duration, dt=record.dt, settle=record.settle,
+                             weighted_outputs=_seat_filters())
+    keys = {**{name: f"{name}_rms" for name in ("heave_accel", "pitch_accel", "roll_accel")},
+            **{f"iso_{axis}": f"{weighted_name(*f)}_rms" for (axis, _), f in
+               zip(SEAT_AXES, _seat_filters(), strict=True)},
+            **{f"{kind}_{c}": f"{kind}_{c}_rms" for kind in ("travel", "tyre_load") for c in CORNERS},
+            **{f"effort_{c}": f"force_{c}_rms" for c in CORNERS}}
+    per_seed = [{name: float(ride.rms[key][i]) for name, key in keys.items()}
+                for i in range(len(record.seeds))]
+    outputs, se = _monte_carlo(setup, per_seed)
+    dt = setup.road.delay / max(1, math.ceil(setup.road.delay / BUMP_STEP))
+    n = math.ceil(_bump_duration(setup) / dt) + 1
+    series = simulate_car(model.car, laws, dampers, bump_road(setup, dt, n), dt).series
+    damper = {f"effort_{c}": f"force_{c}" for c in CORNERS}  # the damper's whole force
+    response = SampledResponse(dt * np.arange(n), {name: series[damper.get(name, name)]
+                                                   for name in BUMP_SIGNALS})
+    outputs |= _peaks(response)
+    reported = {**design.reported, "rms_by": f"Monte Carlo: {len(record.seeds)} synthesised two-track class "
+                f"{road_class} roads of {record.duration:g} s (seeds stored), dt = {record.dt:g} s",
+                "standard_error": se,
+                "damper_power": {c: float(ride.mean[f"damper_power_{c}"]) for c in model.car.corners}}
+    return _not_lti(outputs), replace(design, time_response=response, reported=reported)
+
+
+def mpc_metrics(setup: FullCarSetup, design: MpcDesign, seed: int
+                ) -> tuple[dict[str, float], SampledResponse, dict[str, Any]]:
+    """Every output for an MPC design by simulation: the bump peaks, the RMS values (the mean over
+    :data:`MPC_ROADS` synthesised roads of ``mpc_road_seconds``, seeds ``road_seeds(seed, MPC_ROADS)``, the
+    first :data:`MPC_SETTLING` s of each left out; seat axes ISO-weighted by :func:`iso2631.weighted_signal`)
+    with their standard errors, and the QP statistics. The linear outputs are NaN (stored as None)."""
+    from workbench.models import iso2631
+    from workbench.models.semi_active import road_seeds
     from workbench.problems.full_car_active.plant import STOCHASTIC_OUTPUTS
 
     dt = design.dt / max(1, math.ceil(design.dt / BUMP_STEP))
@@ -635,21 +750,25 @@ def mpc_metrics(setup: FullCarSetup, design: MpcDesign, seed: int
     response = SampledResponse(on_bump.t, {s: on_bump.y[:, STOCHASTIC_OUTPUTS.index(s)]
                                            for s in BUMP_SIGNALS})
     seconds = float(setup.values["mpc_road_seconds"])
-    on_road = simulate_mpc(setup, design, mpc_road(setup, dt, seconds, seed), dt)
-    keep = on_road.t >= MPC_SETTLING
-    y = on_road.y
-    rms = {name: float(np.sqrt(np.mean(y[keep, j] ** 2))) for j, name in enumerate(STOCHASTIC_OUTPUTS)}
-    for axis, row in SEAT_AXES:
-        weighted = iso2631.weighted_signal(y[:, STOCHASTIC_OUTPUTS.index(row)], dt,
-                                           iso2631.SEATED_AXES[axis].weighting)
-        rms[f"iso_{axis}"] = float(np.sqrt(np.mean(weighted[keep] ** 2)))
-    out = {o.name: math.nan for o in FullCarActive.outputs}
-    out.update(summarise(setup, rms))
-    out.update(_peaks(response))
-    stats = (on_bump, on_road)
+    seeds = road_seeds(seed, MPC_ROADS)
+    runs = [simulate_mpc(setup, design, mpc_road(setup, dt, seconds, s), dt) for s in seeds]
+    per_road = []
+    for run in runs:
+        keep = run.t >= MPC_SETTLING
+        rms = {name: float(np.sqrt(np.mean(run.y[keep, j] ** 2)))
+               for j, name in enumerate(STOCHASTIC_OUTPUTS)}
+        for axis, row in SEAT_AXES:
+            weighted = iso2631.weighted_signal(run.y[:, STOCHASTIC_OUTPUTS.index(row)], dt,
+                                               iso2631.SEATED_AXES[axis].weighting)
+            rms[f"iso_{axis}"] = float(np.sqrt(np.mean(weighted[keep] ** 2)))
+        per_road.append(rms)
+    outputs, se = _monte_carlo(setup, per_road)
+    out = _not_lti(outputs | _peaks(response))
+    stats = (on_bump, *runs)
     steps = sum(r.steps for r in stats)
     reported = {"mpc_steps": float(steps), "osqp_failures": float(sum(r.failures for r in stats)),
                 "mean_iterations": sum(r.iterations for r in stats) / max(steps, 1),
-                "rms_by": f"simulation of {seconds:g} s of a synthesised road (seed {seed}), first "
-                          f"{MPC_SETTLING:g} s left out"}
+                "road_seeds": list(seeds), "standard_error": se,
+                "rms_by": f"simulation of {len(seeds)} synthesised two-track roads of {seconds:g} s (seeds "
+                          f"stored), the first {MPC_SETTLING:g} s of each left out"}
     return out, response, reported
