@@ -127,6 +127,20 @@ def transmissibility(ms: float, mu: float, ks: float, cs: float, kt: float,
 
 
 # ------------------------------------------------------------------ simulation
+def static_projector(A: np.ndarray) -> np.ndarray:
+    """The spectral projector ``Π`` onto the null space of ``A`` (zero for a Hurwitz car).
+
+    A road that rises by ``r`` at once moves the state by ``B_road r``, of which ``Π B_road r`` stays
+    (the modes no spring or damper restores, e.g. the full car's road warp) and the rest decays: a
+    simulation that starts there carries the road's stationary warp instead of an offset from rest."""
+    u, sv, vt = np.linalg.svd(A)
+    zero = sv <= 1e-9 * sv[0]
+    if not np.any(zero):
+        return np.zeros_like(A)
+    right, left = vt[zero].T, u[:, zero]
+    return right @ np.linalg.solve(left.T @ right, left.T)
+
+
 def discretise(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Exact zero-order-hold discretisation ``(Φ, Γ)`` of ``ẋ = A x + B u``.
 

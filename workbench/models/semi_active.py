@@ -545,18 +545,6 @@ def weighted_name(output: str, weighting: str) -> str:
     return f"{output}_{weighting.lower()}"
 
 
-def _static(A: np.ndarray) -> np.ndarray:
-    """The spectral projector ``Π`` onto the null space of ``A`` (zero for a Hurwitz car): a road that
-    rises by ``r`` at once moves the state by ``B_road r``, of which ``Π B_road r`` stays (the modes no
-    spring or damper restores, e.g. the full car's road warp) and the rest decays."""
-    u, sv, vt = np.linalg.svd(A)
-    zero = sv <= 1e-9 * sv[0]
-    if not np.any(zero):
-        return np.zeros_like(A)
-    right, left = vt[zero].T, u[:, zero]
-    return right @ np.linalg.solve(left.T @ right, left.T)
-
-
 def _linear(car: LinearCar, c_min: np.ndarray, weighted: tuple[tuple[str, str], ...], dt: float) -> _Linear:
     """``(Φ, Γ)`` of the car with damping ``c_min`` (``(..., k)``) and the ISO 2631-1 filters in cascade."""
     unknown = [o for o, _ in weighted if o not in car.outputs]
@@ -581,7 +569,7 @@ def _linear(car: LinearCar, c_min: np.ndarray, weighted: tuple[tuple[str, str], 
     slices = [slice(int(a), int(b)) for a, b in zip(starts[:-1], starts[1:], strict=True)]
     rest = np.empty(shape + (n, r))
     for idx in np.ndindex(shape):
-        rest[idx] = _static(A[idx]) @ B[idx][:, :r]
+        rest[idx] = ride.static_projector(A[idx]) @ B[idx][:, :r]
         Aa, Ba = np.zeros((m, m)), np.zeros((m, r + k))
         Aa[:n, :n], Ba[:n] = A[idx], B[idx]
         for (Af, Bf, _, _), row, s in zip(filters, rows, slices, strict=True):

@@ -183,3 +183,29 @@ def test_the_design_study_runs_through_compare(tmp_path, cli) -> None:
     assert max(r.outputs["seat_vtv"] for r in (hinf, lqg, mpc)) < passive.outputs["seat_vtv"]
     # the MPC's hard force limit holds over the bump (OSQP's tolerance 1e-6 relative)
     assert mpc.outputs["bump_force_peak"] <= 2000.0 * (1 + 1e-5)
+
+
+@pytest.mark.slow
+def test_the_mpc_runs_on_the_road_warp_not_on_a_load_left_from_rest() -> None:
+    """The road warp (front minus rear road roll) is an integrator no force reaches, so a simulation
+    started at rest carries −(warp at t = 0) as a constant spring load for the whole run. Started on the
+    road's static warp (``road_start``) the travels have no such offset. Seeded road (seed 3, 10 s, the
+    first 2 s dropped; about 45 s of MPC steps): from rest the mean travel is 8–13 % of its RMS here; on
+    the static warp the mean left is the 8 s record's low-frequency content (measured ≤ 1.5 %): bound
+    4 %."""
+    from workbench.solvers import solve
+
+    fam = family
+    problem = load_spec(SPEC).build()
+    design = solve(problem, load_preset("fullcar_mpc"), 0).design.mpc
+    setup = problem.family.setup(problem)
+    dt = design.dt / max(1, int(np.ceil(design.dt / fam.BUMP_STEP)))
+    velocity, start = fam.mpc_road(setup, dt, 10.0, 3)
+    travels = [P.STOCHASTIC_OUTPUTS.index(f"travel_{c}") for c in ("FL", "FR", "RL", "RR")]
+
+    def offsets(road_start):
+        y = fam.simulate_mpc(setup, design, velocity, dt, road_start).y[int(round(2.0 / dt)):, travels]
+        return np.abs(y.mean(axis=0)) / np.sqrt((y**2).mean(axis=0))
+
+    assert np.all(offsets(start) < 0.04)
+    assert np.max(offsets(None)) > 0.05  # the start at rest shows the load the test guards against

@@ -613,12 +613,17 @@ class MpcRun:
     iterations: int
 
 
-def simulate_mpc(setup: FullCarSetup, design: MpcDesign, road_velocity: np.ndarray, dt: float) -> MpcRun:
-    """The MPC on the car from rest: the car (warp integrator included) propagated exactly every ``dt``
-    (forces and road velocities held), the MPC acting every ``design.dt`` (a whole number of ``dt``)
-    from the measured state ``(R x, u_prev)`` and the measured warp ``ξ = l·x`` held over its horizon."""
+def simulate_mpc(setup: FullCarSetup, design: MpcDesign, road_velocity: np.ndarray, dt: float,
+                 road_start: np.ndarray | None = None) -> MpcRun:
+    """The MPC on the car: the car (warp integrator included) propagated exactly every ``dt`` (forces and
+    road velocities held), the MPC acting every ``design.dt`` (a whole number of ``dt``) from the measured
+    state ``(R x, u_prev)`` and the measured warp ``ξ = l·x`` held over its horizon.
+
+    The car starts at rest, or, given the elevations under the wheels at the start ``road_start`` (m, FL
+    FR RL RR), on that road's static warp (:func:`workbench.models.ride.static_projector`): a start at
+    rest would leave a constant warp load for the whole run."""
     from workbench.control.mpc import LinearMpc
-    from workbench.models.ride import discretise
+    from workbench.models.ride import discretise, static_projector
     from workbench.problems.full_car_active.plant import road_plant, warp_split
 
     m = int(round(design.dt / dt))
@@ -631,7 +636,8 @@ def simulate_mpc(setup: FullCarSetup, design: MpcDesign, road_velocity: np.ndarr
     mpc = LinearMpc(setup.mpc_model(design.dt), design.options)
     N = design.options.horizon
     n = road_velocity.shape[0]
-    x, u, plan = np.zeros(lp.n_states), np.zeros(4), np.zeros((0, 4))
+    x = np.zeros(lp.n_states) if road_start is None else static_projector(lp.A) @ lp.Bw @ road_start
+    u, plan = np.zeros(4), np.zeros((0, 4))
     y = np.zeros((n, len(lp.outputs)))
     steps = failures = iterations = 0
     for k in range(n):
@@ -648,9 +654,10 @@ def simulate_mpc(setup: FullCarSetup, design: MpcDesign, road_velocity: np.ndarr
     return MpcRun(dt * np.arange(n), y, steps, failures, iterations)
 
 
-def mpc_road(setup: FullCarSetup, dt: float, seconds: float, seed: int) -> np.ndarray:
+def mpc_road(setup: FullCarSetup, dt: float, seconds: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
     """Road velocities ``(n, 4)`` of a synthesised two-track road (the spec's class and coherency over the
-    mean track, the rear wheels in the front ones' tracks ``L`` behind), each held at its step's mean."""
+    mean track, the rear wheels in the front ones' tracks ``L`` behind), each held at its step's mean, and
+    the elevations under the four wheels at the start (m)."""
     from workbench.models import road_tracks
 
     v = setup.values
@@ -662,7 +669,7 @@ def mpc_road(setup: FullCarSetup, dt: float, seconds: float, seed: int) -> np.nd
                                            np.random.default_rng(seed), band=(0.01, 0.1 / spacing),
                                            model=str(v["coherence"]))
     _, z, _ = road_tracks.wheel_inputs(tracks, setup.speed, seconds, dt, "full", wheelbase=L)
-    return np.diff(z, axis=0) / dt
+    return np.diff(z, axis=0) / dt, z[0]
 
 
 def _monte_carlo(setup: FullCarSetup, per_road: Sequence[Mapping[str, float]]
@@ -751,7 +758,8 @@ def mpc_metrics(setup: FullCarSetup, design: MpcDesign, seed: int
                                            for s in BUMP_SIGNALS})
     seconds = float(setup.values["mpc_road_seconds"])
     seeds = road_seeds(seed, MPC_ROADS)
-    runs = [simulate_mpc(setup, design, mpc_road(setup, dt, seconds, s), dt) for s in seeds]
+    runs = [simulate_mpc(setup, design, velocity, dt, start)
+            for velocity, start in (mpc_road(setup, dt, seconds, s) for s in seeds)]
     per_road = []
     for run in runs:
         keep = run.t >= MPC_SETTLING
