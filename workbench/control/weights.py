@@ -23,8 +23,8 @@ import numpy as np
 
 from workbench.messages import shown
 
-__all__ = ["MAX_DEPTH", "MAX_LENGTH", "MAX_ORDER", "check_weight", "parse_transfer_function", "parse_weight",
-           "weight_of"]
+__all__ = ["MAX_DEPTH", "MAX_LENGTH", "MAX_ORDER", "check_weight", "named_block", "parse_transfer_function",
+           "parse_weight", "weight_of"]
 
 #: Longest text accepted, characters.
 MAX_LENGTH = 200
@@ -176,6 +176,13 @@ def weight_of(text: str, name: str = "weight") -> control.TransferFunction:
     tf = parse_transfer_function(text)
     check_weight(tf, name)
     return tf
+
+
+def named_block(value: float | control.TransferFunction, inp: str, out: str) -> control.StateSpace:
+    """A SISO transfer function, or a static gain, as a state space with its input and output named (a
+    block of a ``control.interconnect``)."""
+    sys = control.ss(value) if isinstance(value, control.TransferFunction) else control.ss([], [], [], value)
+    return control.ss(sys.A, sys.B, sys.C, sys.D, inputs=[inp], outputs=[out])
 
 
 def parse_weight(text: str, name: str = "weight") -> str:

@@ -97,6 +97,10 @@ FRACTION = Domain(0.0, 1.0)
 """[0, 1]: shares, blends, probabilities."""
 SLIP = Domain(0.0, 1.0, upper_open=True)
 """[0, 1): driving slip (1 is a spinning wheel that does not move)."""
+SPREAD = Domain(0.0, 1.0, upper_open=True)
+"""[0, 1): a relative spread of a mass or inertia, ``m (1 ± spread)`` (the mass stays positive)."""
+PADE_ORDERS = Domain(1.0, 16.0, integer=True)
+"""1–16: the order of a Padé approximant of a delay (``workbench.models.spectral.PADE_MAX_ORDER``)."""
 COUNT = Domain(1.0, integer=True)
 OPEN_FRACTION = Domain(0.0, 1.0, lower_open=True, upper_open=True)
 """(0, 1): confidence levels, braked-free rigid-wheel slip."""

@@ -202,3 +202,10 @@ def test_the_hinf_design_achieves_its_verified_gamma_and_is_measured_by_the_fami
     assert metrics["hinf_norm"] < passive["hinf_norm"]
     assert metrics["spectral_abscissa"] < 0 and mu is not None and response is not None
     assert np.isfinite(metrics["seat_wk_rms"]) and metrics["mu_rp_peak"] >= metrics["mu_rs_peak"] * (1 - 1e-9)
+
+
+def test_the_pade_order_domain_is_what_the_spectral_model_builds():
+    from workbench.models.spectral import PADE_MAX_ORDER
+    from workbench.problems.base import PADE_ORDERS
+
+    assert (PADE_ORDERS.lower, PADE_ORDERS.upper) == (1.0, float(PADE_MAX_ORDER)) and PADE_ORDERS.integer

@@ -54,7 +54,9 @@ from workbench.figures import Column, DesignSection, LinePlot
 from workbench.problems import full_car_ride
 from workbench.problems import ride_views as rv
 from workbench.problems.base import (
+    PADE_ORDERS,
     POSITIVE,
+    SPREAD,
     ControlFamily,
     ControlSetup,
     Domain,
@@ -84,9 +86,6 @@ if TYPE_CHECKING:  # python-control is imported when a model runs, not when the 
     from workbench.models.full_car import FullCarParams
     from workbench.problems.full_car_active.plant import FullCarWeights, RoadModel
 
-SPREAD = Domain(0.0, 1.0, upper_open=True)
-"""[0, 1): a relative mass or inertia spread (the mass stays positive)."""
-PADE = Domain(1.0, 16.0, integer=True)
 CORNERS = ("FL", "FR", "RL", "RR")
 AXLES = {"front": ("FL", "FR"), "rear": ("RL", "RR")}
 #: Which noise parameter sizes each measurement's sensor noise.
@@ -292,7 +291,7 @@ class FullCarActive(ControlFamily):
         Parameter("speed", 20.0, "m/s", "speed: the road's intensity and coherency and the delay L / V",
                   domain=POSITIVE),
         Parameter("pade_order", 6, "", "order of the Padé approximants of the delay L / V in the design "
-                  "plants", domain=PADE),
+                  "plants", domain=PADE_ORDERS),
         Parameter("spread_mass", 0.2, "", "relative uncertainty of the sprung mass (1 ± spread)",
                   domain=SPREAD),
         Parameter("spread_pitch_inertia", 0.2, "", "relative uncertainty of the pitch inertia I_y",

@@ -56,7 +56,7 @@ import numpy as np
 
 from workbench.control.stationary import LinearPlant
 from workbench.control.uncertainty import UncertainBlock, UncertainPlant, UncertaintyStructure
-from workbench.control.weights import weight_of
+from workbench.control.weights import named_block, weight_of
 from workbench.models import full_car, road_tracks
 from workbench.models.spectral import PADE_MAX_ORDER, pade_delay
 
@@ -312,11 +312,6 @@ class FullCarWeights:
                 1 / rear, 1 / rear, *(self.effort,) * 4)
 
 
-def _gain(value: float | control.TransferFunction, inp: str, out: str) -> control.StateSpace:
-    sys = control.ss(value) if isinstance(value, control.TransferFunction) else control.ss([], [], [], value)
-    return control.ss(sys.A, sys.B, sys.C, sys.D, inputs=[inp], outputs=[out])
-
-
 def _noise_inputs(weights: FullCarWeights) -> tuple[str, ...]:
     return tuple(f"noise_{m}" for m in weights.measurements)
 
@@ -336,9 +331,9 @@ def physical_plant(car: full_car.FullCarParams, road: RoadModel, weights: FullCa
     """
     split = warp_split(car)
     parts = [reduced_car(car_lft(car, spreads), split), road_model(road, split),
-             *(_gain(1.0, u, e) for u, e in zip(CONTROLS, _EFFORTS, strict=True))]
+             *(named_block(1.0, u, e) for u, e in zip(CONTROLS, _EFFORTS, strict=True))]
     for m, n, y in zip(weights.measurements, _noise_inputs(weights), _measured(weights), strict=True):
-        parts += [_gain(weights.noise[m], n, f"n_{m}"), control.summing_junction([m, f"n_{m}"], y)]
+        parts += [named_block(weights.noise[m], n, f"n_{m}"), control.summing_junction([m, f"n_{m}"], y)]
     inputs = [*_DELTA_IN, *EXOGENOUS, *_noise_inputs(weights), *CONTROLS]
     outputs = [*_DELTA_OUT, *PERFORMANCE, *_SEAT, *_measured(weights)]
     sys = control.interconnect(parts, inplist=inputs, outlist=outputs, check_unused=False)
@@ -368,7 +363,8 @@ def uncertain_plant(car: full_car.FullCarParams, road: RoadModel, weights: FullC
     phys = control.ss(phys.A, phys.B, phys.C, phys.D, inputs=phys.input_labels,
                       outputs=[*_DELTA_OUT, *raw, *_SEAT, *meas])
     weighted = [f"weighted_{p}" for p in PERFORMANCE]
-    parts = [phys, *(_gain(w, r, e) for w, r, e in zip(weights.performance(), raw, weighted, strict=True))]
+    parts = [phys, *(named_block(w, r, e)
+                     for w, r, e in zip(weights.performance(), raw, weighted, strict=True))]
     inputs = list(phys.input_labels)
     outputs = [*_DELTA_OUT, *weighted, *meas]
     sys = control.interconnect(parts, inplist=inputs, outlist=outputs, check_unused=False)

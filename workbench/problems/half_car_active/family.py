@@ -50,11 +50,12 @@ from workbench.figures import Column, DesignSection, LinePlot
 from workbench.problems import ride_views as rv
 from workbench.problems.base import (
     NON_NEGATIVE,
+    PADE_ORDERS,
     POSITIVE,
     REAL,
+    SPREAD,
     ControlFamily,
     ControlSetup,
-    Domain,
     Output,
     Parameter,
     Problem,
@@ -81,9 +82,6 @@ if TYPE_CHECKING:  # python-control is imported when a model runs, not when the 
     from workbench.models.spectral import CrossSpectrum
     from workbench.problems.half_car_active.plant import HalfCar, HalfCarWeights
 
-SPREAD = Domain(0.0, 1.0, upper_open=True)
-"""[0, 1): a relative mass or inertia spread (the mass stays positive)."""
-PADE = Domain(1.0, 16.0, integer=True)
 ROAD_CLASSES = "ABCDEFGH"
 #: Which noise parameter sizes each measurement's sensor noise.
 NOISE_OF = {"travel_front": "travel_noise", "travel_rear": "travel_noise", "heave_velocity": "velocity_noise",
@@ -254,7 +252,7 @@ class HalfCarActive(ControlFamily):
                   domain=POSITIVE),
         Parameter("road_class", "C", "", "ISO 8608 road class A–H", parse=_road_class),
         Parameter("pade_order", 8, "", "order of the Padé approximant of the delay L / V in the design "
-                  "plants", domain=PADE),
+                  "plants", domain=PADE_ORDERS),
         Parameter("spread_mass", 0.2, "", "relative uncertainty of the sprung mass m_s (1 ± spread)",
                   domain=SPREAD),
         Parameter("spread_inertia", 0.2, "", "relative uncertainty of the pitch inertia I_y (1 ± spread)",

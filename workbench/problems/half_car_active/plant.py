@@ -40,7 +40,7 @@ import numpy as np
 
 from workbench.control.stationary import LinearPlant
 from workbench.control.uncertainty import UncertainBlock, UncertainPlant, UncertaintyStructure
-from workbench.control.weights import weight_of
+from workbench.control.weights import named_block, weight_of
 from workbench.models import pitch_plane
 from workbench.models.spectral import PADE_MAX_ORDER, pade_delay
 from workbench.models.vehicle import GRAVITY
@@ -209,11 +209,6 @@ def car_lft(car: HalfCar, spread_mass: float = 0.2, spread_inertia: float = 0.2)
                       states=list(pitch_plane.STATES))
 
 
-def _gain(value: float | control.TransferFunction, inp: str, out: str) -> control.StateSpace:
-    sys = control.ss(value) if isinstance(value, control.TransferFunction) else control.ss([], [], [], value)
-    return control.ss(sys.A, sys.B, sys.C, sys.D, inputs=[inp], outputs=[out])
-
-
 def _noise_inputs(weights: HalfCarWeights) -> tuple[str, ...]:
     return tuple(f"noise_{m}" for m in weights.measurements)
 
@@ -231,11 +226,11 @@ def physical_plant(car: HalfCar, speed: float, weights: HalfCarWeights, spread_m
     the unweighted performance signals (``effort_*`` the actuator forces, ``tyre_load_*`` the dynamic
     tyre loads), the seat acceleration and the noisy measurements. States: the car's, then the delay's.
     """
-    road = _gain(float(np.sqrt(weights.road_intensity)), "road", "road_velocity_front")
+    road = named_block(float(np.sqrt(weights.road_intensity)), "road", "road_velocity_front")
     parts = [car_lft(car, spread_mass, spread_inertia), delay_model(car, speed, pade_order), road,
-             _gain(1.0, "force_front", "effort_front"), _gain(1.0, "force_rear", "effort_rear")]
+             named_block(1.0, "force_front", "effort_front"), named_block(1.0, "force_rear", "effort_rear")]
     for m, n, y in zip(weights.measurements, _noise_inputs(weights), _measured(weights), strict=True):
-        parts += [_gain(weights.noise[m], n, f"n_{m}"), control.summing_junction([m, f"n_{m}"], y)]
+        parts += [named_block(weights.noise[m], n, f"n_{m}"), control.summing_junction([m, f"n_{m}"], y)]
     inputs = [*_DELTA_IN, *EXOGENOUS, *_noise_inputs(weights), *CONTROLS]
     outputs = [*_DELTA_OUT, *PERFORMANCE, "seat_accel", *_measured(weights)]
     sys = control.interconnect(parts, inplist=inputs, outlist=outputs, check_unused=False)
@@ -264,7 +259,7 @@ def uncertain_plant(car: HalfCar, speed: float, weights: HalfCarWeights, spread_
     phys = control.ss(phys.A, phys.B, phys.C, phys.D, inputs=phys.input_labels,
                       outputs=[*_DELTA_OUT, *raw, "seat_accel", *meas])
     weighted = [f"weighted_{p}" for p in PERFORMANCE]
-    parts = [phys, *(_gain(w, r, e) for w, r, e in
+    parts = [phys, *(named_block(w, r, e) for w, r, e in
                      zip(_performance_weights(weights), raw, weighted, strict=True))]
     inputs = list(phys.input_labels)
     outputs = [*_DELTA_OUT, *weighted, *meas]

@@ -50,7 +50,7 @@ import numpy as np
 
 from workbench.control.stationary import LinearPlant
 from workbench.control.uncertainty import UncertainBlock, UncertainPlant, UncertaintyStructure
-from workbench.control.weights import check_weight, parse_transfer_function
+from workbench.control.weights import check_weight, named_block, parse_transfer_function
 from workbench.models import bicycle
 from workbench.problems.yaw_moment_control.judge import MEASUREMENTS
 
@@ -174,11 +174,6 @@ def bicycle_lft(params: bicycle.BicycleParams, speed: float, spread: float = 0.3
                       outputs=[*_DELTA_OUT, "sideslip", "yaw_rate"], states=list(bicycle.STATES))
 
 
-def _gain(value: float | control.TransferFunction, inp: str, out: str) -> control.StateSpace:
-    sys = control.ss(value) if isinstance(value, control.TransferFunction) else control.ss([], [], [], value)
-    return control.ss(sys.A, sys.B, sys.C, sys.D, inputs=[inp], outputs=[out])
-
-
 def _reference(params: bicycle.BicycleParams, speed: float, lag: float) -> control.TransferFunction:
     """``r_ref / δ``: the neutral-steer gain ``V / L``, through ``1/(τ s + 1)`` when ``τ > 0``."""
     gain = float(bicycle.reference_yaw_rate(1.0, speed, bicycle.wheelbase(params.lf, params.lr)))
@@ -198,12 +193,12 @@ def physical_plant(params: bicycle.BicycleParams, speed: float, weights: YawWeig
     gain = float(bicycle.reference_yaw_rate(1.0, speed, bicycle.wheelbase(params.lf, params.lr)))
     parts = [
         bicycle_lft(params, speed, spread),
-        _gain(weights.steer, "driver_steer", "steer"),
-        _gain(_reference(params, speed, weights.reference_lag), "steer", "r_ref"),
-        _gain(gain, "steer", "r_neutral"),
-        _gain(weights.yaw_rate_noise, "yaw_rate_noise", "n_r"),
-        _gain(weights.sideslip_noise, "sideslip_noise", "n_b"),
-        _gain(1.0, "yaw_moment", "effort"),
+        named_block(weights.steer, "driver_steer", "steer"),
+        named_block(_reference(params, speed, weights.reference_lag), "steer", "r_ref"),
+        named_block(gain, "steer", "r_neutral"),
+        named_block(weights.yaw_rate_noise, "yaw_rate_noise", "n_r"),
+        named_block(weights.sideslip_noise, "sideslip_noise", "n_b"),
+        named_block(1.0, "yaw_moment", "effort"),
         control.summing_junction(["r_ref", "-yaw_rate"], "tracking_error"),
         control.summing_junction(["r_neutral", "-yaw_rate", "n_r"], "y_error"),
         control.summing_junction(["sideslip", "n_b"], "y_sideslip"),
@@ -235,7 +230,7 @@ def uncertain_plant(params: bicycle.BicycleParams, speed: float, weights: YawWei
                       outputs=[*_DELTA_OUT, *raw, *MEASUREMENTS])
     weighted = [f"weighted_{name}" for name in PERFORMANCE]
     shapes = (weights.tracking, weights.sideslip, weights.effort)
-    parts = [phys, *(_gain(w, name, f"weighted_{perf}") for w, name, perf in
+    parts = [phys, *(named_block(w, name, f"weighted_{perf}") for w, name, perf in
                      zip(shapes, raw, PERFORMANCE, strict=True))]
     inputs = list(phys.input_labels)
     outputs = [*_DELTA_OUT, *weighted, *MEASUREMENTS]
