@@ -51,7 +51,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from workbench.figures import Column, DesignSection, LinePlot
-from workbench.problems import full_car_ride
+from workbench.problems import active_ride, full_car_ride
 from workbench.problems import ride_views as rv
 from workbench.problems.base import (
     PADE_ORDERS,
@@ -65,7 +65,6 @@ from workbench.problems.base import (
     Problem,
     SemiActiveModel,
     names_parser,
-    weight_parser,
 )
 from workbench.problems.design_section import (
     design_colors,
@@ -298,24 +297,11 @@ class FullCarActive(ControlFamily):
                   domain=SPREAD),
         Parameter("spread_roll_inertia", 0.2, "", "relative uncertainty of the roll inertia I_x",
                   domain=SPREAD),
-        Parameter("heave_weight", "2*(s/10 + 1)/(s/60 + 1)", "", "W_h per m/s² of heave acceleration",
-                  parse=weight_parser("heave_weight")),
-        Parameter("pitch_weight", "1/(s/30 + 1)", "", "W_θ per rad/s² of pitch acceleration",
-                  parse=weight_parser("pitch_weight")),
-        Parameter("roll_weight", "1/(s/30 + 1)", "", "W_φ per rad/s² of roll acceleration",
-                  parse=weight_parser("roll_weight")),
-        Parameter("effort_weight", "(s/50 + 1)/(s/500 + 1)", "", "shape of W_u (1 at the force limit)",
-                  parse=weight_parser("effort_weight")),
-        Parameter("travel_limit", 0.08, "m", "travel limit s_max: weight 1 / s_max", domain=POSITIVE),
-        Parameter("max_force", 2000.0, "N", "actuator force limit F_max: W_u = effort_weight / F_max",
-                  domain=POSITIVE),
+        *active_ride.design_weights(roll=True),
         Parameter("measurements", "travel_FL, travel_FR, travel_RL, travel_RR, heave_velocity, pitch_rate, "
                   "roll_rate", "", "what the controller reads, in its input order",
                   parse=names_parser(_measurement_names, "measurement")),
-        Parameter("travel_noise", 1e-4, "m", "travel sensor noise", domain=POSITIVE),
-        Parameter("velocity_noise", 1e-3, "m/s", "heave-velocity, pitch- and roll-rate sensor noise (m/s, "
-                  "rad/s)", domain=POSITIVE),
-        Parameter("acceleration_noise", 0.05, "m/s^2", "accelerometer noise (m/s², rad/s²)", domain=POSITIVE),
+        *active_ride.sensor_noises("pitch- and roll-rate"),
         Parameter("bump_height", 0.05, "m", "cosine bump height (under the left wheels)", domain=POSITIVE),
         Parameter("bump_length", 2.0, "m", "cosine bump length", domain=POSITIVE),
         Parameter("mpc_road_seconds", 20.0, "s", "length of the synthesised road an MPC's RMS values are "
