@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shlex
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -38,6 +39,7 @@ from workbench.spec import (
 
 if TYPE_CHECKING:
     from workbench.solvers import SolverPreset
+    from workbench.store import Recipe
     from workbench.study import Comparison, Outcome
 
 DEFAULT_SOLVER = "ipopt"
@@ -292,8 +294,9 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from workbench.report import render_run
+    from workbench.report import provenance, render_run
     from workbench.solvers import solve
+    from workbench.store import Store, StoreError
 
     spec = _load(args.spec)
     name = args.solver or (spec.study.solvers[0] if spec.study else DEFAULT_SOLVER)
@@ -303,7 +306,15 @@ def cmd_run(args: argparse.Namespace) -> int:
     result = solve(problem, preset, args.seed)
     out.mkdir(parents=True, exist_ok=True)
     (out / "result.json").write_text(result.to_json() + "\n")
-    page = render_run(problem, result, out, preset)
+    recipe = provenance.recipe(spec, [preset], args.command_line)
+    try:
+        with Store(out / "results.sqlite") as store:  # what `workbench report DIR` re-renders
+            store.record(recipe)
+            store.add(result)
+    except StoreError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    page = render_run(problem, result, out, preset, recipe)
     _table(f"{spec.name} — {preset.name}, seed {args.seed}: {result.status}", ["quantity", "value", "unit"],
            [(k, _exact(v), problem.family.parameter(k).unit) for k, v in result.x.items()]
            + [(k, v, problem.family.output(k).unit) for k, v in result.objectives.items()]
@@ -335,12 +346,15 @@ def cmd_compare(args: argparse.Namespace) -> int:
     first = spec.study.first_seed if spec.study else 0
     comparison = study.Comparison(spec, tuple(_presets(spec, [n.strip() for n in names])),
                                   tuple(range(first, first + repeats)))
-    return _compare([comparison], [_report_dir(spec, args.out, "comparison")], args.workers, args.scheduler)
+    return _compare([comparison], [_report_dir(spec, args.out, "comparison")], args.workers, args.scheduler,
+                    args.command_line)
 
 
-def _compare(studies: list[Comparison], outs: list[Path], workers: int, scheduler: str | None = None) -> int:
+def _compare(studies: list[Comparison], outs: list[Path], workers: int, scheduler: str | None = None,
+             command: str | None = None) -> int:
     """Run the studies through one executor (:func:`study.compare_all`), study ``i`` into
     ``outs[i]/results.sqlite`` with a progress bar, then write each report into ``outs[i]``.
+    ``command`` is the command line the stores record for their reports' reproduction blocks.
 
     The runs go to ``workers`` local processes, or to the Dask cluster whose
     scheduler is at ``scheduler`` (``tcp://HOST:PORT``) when one is given.
@@ -368,7 +382,7 @@ def _compare(studies: list[Comparison], outs: list[Path], workers: int, schedule
                     bar.update(task, completed=stored, total=total)
 
                 try:
-                    outcomes = study.compare_all(studies, stores, executor, progress=show)
+                    outcomes = study.compare_all(studies, stores, executor, progress=show, command=command)
                 except (KeyboardInterrupt, StoreError, study.ClusterLost, study.NoWorkers) as exc:
                     bar.stop()
                     where = (stores[0].path if len(studies) == 1
@@ -380,21 +394,50 @@ def _compare(studies: list[Comparison], outs: list[Path], workers: int, schedule
                         return 130
                     print(f"error: {exc}; {stored}", file=sys.stderr)
                     return 1
+            recipes = [s.recipe(c.spec.sha256) for s, c in zip(stores, studies, strict=True)]
     except StoreError as exc:  # a store could not be opened or read
         print(f"error: {exc}", file=sys.stderr)
         return 1
-    return max(_report(outcome, out) for outcome, out in zip(outcomes, outs, strict=True))
+    return max(_report(outcome, out, recipe)
+               for outcome, out, recipe in zip(outcomes, outs, recipes, strict=True))
 
 
-def _report(outcome: Outcome, out: Path) -> int:
+def _report(outcome: Outcome, out: Path, recipe: Recipe | None) -> int:
     """Write one study's report into ``out``; 1 if every run of it failed."""
     from workbench.report import render_comparison
 
     c = outcome.comparison
-    page = render_comparison(c.spec.build(), outcome.results, out, {p.name: p for p in c.presets})
+    page = render_comparison(c.spec.build(), outcome.results, out, {p.name: p for p in c.presets}, recipe)
     print(f"{c.spec.name}: {len(outcome.results)} runs ({outcome.failed} failed), {outcome.ran_now} run now; "
           f"store: {out / 'results.sqlite'}\nreport: {page}")
     return 1 if outcome.results and outcome.failed == len(outcome.results) else 0
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    """Re-render DIR/index.html from DIR/results.sqlite and the spec and preset texts it keeps."""
+    from workbench.report import provenance, render_comparison
+    from workbench.store import Store, StoreError
+
+    folder = Path(args.dir)
+    path = folder / "results.sqlite"
+    if not path.is_file():
+        raise SpecError(args.dir, "", "holds no results store (results.sqlite); give a directory that "
+                                      "'workbench compare' or 'workbench run' wrote")
+    try:
+        with Store(path) as store:
+            recipe = store.recipe()
+            if recipe is None:
+                raise SpecError(path, "provenance", "keeps no spec and preset texts (stored by a workbench "
+                                                    "that did not record them); run its compare command "
+                                                    "again, which records them, or render from the spec")
+            spec, presets = provenance.rebuild(recipe)
+            results = store.results(recipe.spec_sha256, list(recipe.presets))
+    except StoreError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    page = render_comparison(spec.build(), results, folder, {p.name: p for p in presets}, recipe)
+    print(f"{spec.name}: {len(results)} runs from {path}, not re-run\nreport: {page}")
+    return 0
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -412,6 +455,36 @@ def cmd_demo(args: argparse.Namespace) -> int:
         studies.append(study.Comparison(spec, tuple(_presets(spec, spec.study.solvers)), tuple(seeds)))
         outs.append(_report_dir(spec, None, "comparison"))
     return _compare(studies, outs, args.workers) if studies else 0
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    from workbench import export
+    from workbench.store import Store
+
+    folder = Path(args.dir)
+    path = folder / "results.sqlite"
+    if not path.is_file():
+        raise SpecError("export", args.dir, "has no results store (results.sqlite); give a directory that "
+                                            "'workbench compare' wrote (reports/NAME/comparison)")
+    out = Path(args.out) if args.out else folder / f"runs.{args.format}"
+    if out.is_dir() or not out.parent.is_dir():
+        raise SpecError("--out", str(out), "is a directory" if out.is_dir() else
+                        f"cannot be written: {out.parent} is not a directory; give a file path")
+    with Store(path) as store:
+        results = store.results()
+    if not results:
+        raise SpecError("export", str(path), "holds no runs; nothing to export")
+    rows = export.runs_table(results)
+    specs = []
+    for name in sorted({r.problem for r in results}):
+        try:
+            specs.append(_load(name))
+        except SpecError:
+            print(f"note: no spec named {name!r} found; its variable and output columns have no units",
+                  file=sys.stderr)
+    export.FORMATS[args.format](rows, out, export.column_units(rows, specs))
+    print(f"{len(results)} runs, {len(rows)} rows x {len(export.columns(rows))} columns: {out}")
+    return 0
 
 
 # ------------------------------------------------------------------ parser
@@ -437,7 +510,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print JSON instead of tables")
     p.set_defaults(fn=cmd_evaluate)
 
-    p = sub.add_parser("run", help="solve once; write DIR/result.json and DIR/index.html")
+    p = sub.add_parser("run", help="solve once; write DIR/result.json, DIR/results.sqlite and DIR/index.html")
     p.add_argument("spec", help="a problem spec, as for validate")
     p.add_argument("--solver",
                    help=f"preset name or path (default: first study solver, else {DEFAULT_SOLVER})")
@@ -456,11 +529,21 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="output directory (default reports/<spec name>/comparison/)")
     p.set_defaults(fn=cmd_compare)
 
+    p = sub.add_parser("report", help="re-render DIR/index.html from DIR/results.sqlite without re-running")
+    p.add_argument("dir", metavar="DIR", help="a directory 'workbench compare' or 'workbench run' wrote")
+    p.set_defaults(fn=cmd_report)
+
     p = sub.add_parser("demo", help="compare every spec in problems/ that has a [study] table")
     p.add_argument("--problems", default=str(REPO_ROOT / "problems"))
     p.add_argument("--repeats", type=REPEATS, help="cap the seeds per solver")
     p.add_argument("--workers", type=WORKERS, default=os.cpu_count() or 1)
     p.set_defaults(fn=cmd_demo)
+
+    p = sub.add_parser("export", help="a store's runs as one table (CSV or Parquet), one row per run")
+    p.add_argument("dir", help="a directory holding results.sqlite (as 'compare' writes)")
+    p.add_argument("--format", choices=("csv", "parquet"), default="csv", help="file format (default csv)")
+    p.add_argument("--out", help="file to write (default DIR/runs.csv or DIR/runs.parquet)")
+    p.set_defaults(fn=cmd_export)
     return ap
 
 
@@ -469,6 +552,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser().parse_args(argv)
     except SystemExit as exc:  # --help, --version, or a usage mistake (already printed)
         return int(exc.code or 0)
+    args.command_line = shlex.join(["workbench", *(sys.argv[1:] if argv is None else argv)])
     try:
         return int(args.fn(args))
     except SpecError as exc:

@@ -18,8 +18,9 @@ Examples
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass
+import hashlib
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, replace
 from typing import Literal, get_args
 
 import numpy as np
@@ -159,3 +160,59 @@ def curves_of(x: ArrayLike, ys: Mapping[str, ArrayLike], style: CurveStyle = "li
     """Curves sharing one abscissa: label to ``Curve(x, y, style)`` for each ``y`` of ``ys``."""
     return {label: Curve(x, y, style) for label, y in ys.items()}
 
+
+
+PALETTE = ("#332288", "#88CCEE", "#44AA99", "#117733", "#999933", "#DDCC77", "#CC6677", "#882255", "#AA4499")
+"""Solver colours: Paul Tol's colour-blind-safe qualitative scheme "muted" (Tol 2021, *Colour
+Schemes*, SRON/EPS/TN/09-002)."""
+LINESTYLES = ("-", "--", "-.", ":")
+MARKERS = "os^Dv"
+_SALT = "93:"  # of the first 3000 salts, the one that shares a colour between at most two solvers of a
+#                catalogue study (problems/*.toml), six such pairs in all; a pair differs in line style
+
+
+@dataclass(frozen=True)
+class SeriesStyle:
+    """How one solver (or design) is drawn in every report: a colour of :data:`PALETTE`, a
+    matplotlib line style and marker."""
+
+    color: str
+    linestyle: str
+    marker: str
+
+
+def series_style(name: str) -> SeriesStyle:
+    """The style of the solver or preset ``name``: a function of the name alone (a salted SHA-256),
+    so a solver looks the same in every report, whoever else is on the page.
+
+    >>> series_style("ipopt") == series_style("ipopt"), series_style("ipopt").color in PALETTE
+    (True, True)
+    """
+    h = int.from_bytes(hashlib.sha256(f"{_SALT}{name}".encode()).digest()[:8], "big")
+    n_colors, n_lines = len(PALETTE), len(LINESTYLES)
+    return SeriesStyle(PALETTE[h % n_colors], LINESTYLES[h // n_colors % n_lines],
+                       MARKERS[h // (n_colors * n_lines) % len(MARKERS)])
+
+
+def series_styles(names: Iterable[str]) -> dict[str, SeriesStyle]:
+    """:func:`series_style` of each name, with the line style and marker of a name whose colour and
+    line style another name of the same figure already has moved on (in sorted-name order, so
+    independent of the order given): the colour is always the name's own.
+
+    >>> a, b = series_styles(["ipopt", "slsqp"]).values()
+    >>> (a.color, a.linestyle) != (b.color, b.linestyle)
+    True
+    """
+    taken: set[tuple[str, str]] = set()
+    styles = {}
+    for name in sorted(set(names)):
+        style = series_style(name)
+        k = LINESTYLES.index(style.linestyle)
+        for step in range(len(LINESTYLES)):
+            linestyle = LINESTYLES[(k + step) % len(LINESTYLES)]
+            if (style.color, linestyle) not in taken:
+                break
+        marker = MARKERS[(MARKERS.index(style.marker) + step) % len(MARKERS)]
+        styles[name] = replace(style, linestyle=linestyle, marker=marker)
+        taken.add((style.color, linestyle))
+    return {name: styles[name] for name in names}

@@ -6,6 +6,7 @@ the store keeps; ``docs/results.md`` documents every field.
 
 from __future__ import annotations
 
+import html
 import json
 import math
 from collections.abc import Mapping, Sequence
@@ -41,6 +42,24 @@ def strict(data: Any) -> Any:
     if isinstance(data, np.ndarray):
         return strict(data.tolist())
     return data
+
+
+def html_table(caption: str, header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
+    """A compact HTML table for a notebook (``_repr_html_``): text escaped, floats to 6 significant
+    digits, None and non-finite values as an em dash; no script, no external style."""
+    def cell(value: Any) -> str:
+        if value is None or (isinstance(value, float) and not math.isfinite(value)):
+            return "—"
+        return html.escape(f"{value:.6g}" if isinstance(value, float) else str(value))
+
+    head = "".join(f"<th>{html.escape(h)}</th>" for h in header)
+    body = "".join("<tr>" + "".join(f"<td>{cell(v)}</td>" for v in row) + "</tr>" for row in rows)
+    return (f'<table style="font-size:smaller"><caption style="text-align:left">{html.escape(caption)}'
+            f"</caption><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>")
+
+
+#: Front points a notebook table shows of a multi-objective run before it says how many more there are.
+FRONT_ROWS_SHOWN = 10
 
 
 def _array(values: Any, what: str, ndim: int) -> np.ndarray:
@@ -392,6 +411,29 @@ class Result:
     @classmethod
     def from_json(cls, text: str) -> Result:
         return cls.from_dict(json.loads(text))
+
+    def _repr_html_(self) -> str:
+        """The run as a compact HTML table in Jupyter: variables, objectives, constraints, evaluations
+        and time; for a multi-objective run, its front's first :data:`FRONT_ROWS_SHOWN` points."""
+        caption = f"{self.problem} — {self.solver}, seed {self.seed}: {self.status}"
+        rows: list[tuple[Any, ...]] = [
+            *(("variable", k, v, "") for k, v in self.x.items()),
+            *(("objective", k, v, "") for k, v in self.objectives.items()),
+            *(("constraint", k + (" (active)" if c["active"] else ""), c["value"], c["unit"])
+              for k, c in self.constraints.items()),
+            ("evaluations", "", self.n_evaluations, ""), ("wall time", "", self.wall_time_s, "s")]
+        page = html_table(caption + (f" ({self.message})" if self.message else ""),
+                          ("", "name", "value", "unit"), rows)
+        if self.pareto:
+            xs, fs = list(self.pareto[0]["x"]), list(self.pareto[0]["objectives"])
+            shown = self.pareto[:FRONT_ROWS_SHOWN]
+            caption = f"Pareto front: {len(self.pareto)} points"
+            if len(shown) < len(self.pareto):
+                caption += f", first {len(shown)} shown"
+            page += html_table(caption, ("point", *xs, *fs),
+                               [(i, *(p["x"][n] for n in xs), *(p["objectives"][n] for n in fs))
+                                for i, p in enumerate(shown)])
+        return page
 
     @property
     def ok(self) -> bool:

@@ -10,13 +10,21 @@ another program's database; it is refused before anything is written to it,
 so the file stays byte for byte as it was. :class:`StoreError`: SQLite could
 not read or write the store (a full disk, an I/O error); each run is one
 transaction, so every run stored before the fault is intact.
+
+Beside the runs, table ``provenance`` keeps a :class:`Recipe` per (spec, preset):
+the spec's and the preset's TOML texts, the command that ran them, the data files'
+hashes and the library versions, so a report can be rebuilt (``workbench report
+DIR``) and its runs reproduced. Stores written before it get the (empty) table
+when opened; their runs still read and report.
 """
 
 from __future__ import annotations
 
+import json
 import sqlite3
 from collections.abc import Iterator
 from contextlib import contextmanager
+from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -38,10 +46,73 @@ CREATE TABLE IF NOT EXISTS runs (
     PRIMARY KEY (spec_sha256, preset_sha256, seed)
 )
 """
+_PROVENANCE = """
+CREATE TABLE IF NOT EXISTS provenance (
+    spec_sha256      TEXT NOT NULL,
+    preset_sha256    TEXT NOT NULL,
+    preset_toml      TEXT NOT NULL,
+    spec_path        TEXT NOT NULL,
+    spec_folder      TEXT NOT NULL,
+    spec_toml        TEXT NOT NULL,
+    command          TEXT NOT NULL,
+    cwd              TEXT NOT NULL,
+    environment_json TEXT NOT NULL,
+    data_files_json  TEXT NOT NULL,
+    recorded_at      TEXT NOT NULL,
+    PRIMARY KEY (spec_sha256, preset_sha256)
+)
+"""
 _COLUMNS = ["spec_sha256", "preset_sha256", "seed", "problem", "solver", "status", "finished_at",
             "result_json"]
 _LEFT_ALONE = ("a results store is a SQLite file written by workbench; this one is left as it is: "
                "move it away or choose another output directory")
+
+
+@dataclass(frozen=True)
+class DataFile:
+    """A data file a spec names: its parameter, its path (relative when possible) and content hash."""
+
+    parameter: str
+    path: str
+    sha256: str
+
+
+@dataclass(frozen=True)
+class Recipe:
+    """What rebuilds a study's report and reproduces its runs (one per spec in a store).
+
+    Attributes
+    ----------
+    spec_sha256
+        The spec's hash, as it keys the runs.
+    spec_path
+        The spec file as named then: relative to ``cwd`` when it lay below it, else absolute.
+    spec_folder
+        The absolute folder the spec was read from; its data-file parameters resolve there.
+    spec_toml
+        The spec file's text.
+    presets
+        Preset sha256 to the preset's TOML text (budget and options as run), in the study's order.
+    command
+        The command line (``workbench compare ...``) or the Python call that ran the study.
+    cwd
+        The working directory it ran in.
+    environment
+        Library name to version (Python, NumPy, ..., platform), as
+        :func:`workbench.report.provenance.environment` gives them.
+    data_files
+        The spec's data files with their sha256.
+    """
+
+    spec_sha256: str
+    spec_path: str
+    spec_folder: str
+    spec_toml: str
+    presets: dict[str, str]
+    command: str
+    cwd: str
+    environment: dict[str, str] = field(default_factory=dict)
+    data_files: tuple[DataFile, ...] = ()
 
 
 class NotAStore(SpecError):
@@ -79,6 +150,7 @@ class Store:
                 self._db.execute("PRAGMA journal_mode=WAL")
                 self._db.execute("PRAGMA synchronous=NORMAL")
                 self._db.execute(_SCHEMA)
+                self._db.execute(_PROVENANCE)
             except BaseException:
                 self._db.close()
                 raise
@@ -127,6 +199,45 @@ class Store:
                 (result.spec_sha256, result.preset_sha256, result.seed, result.problem, result.solver,
                  result.status, datetime.now(UTC).isoformat(timespec="seconds"), result.to_json(None)))
         return cur.rowcount == 1
+
+    def record(self, recipe: Recipe) -> None:
+        """Store ``recipe`` for each of its presets (one transaction), replacing what the same spec and
+        preset had: the latest command that ran them is the one shown."""
+        now = datetime.now(UTC).isoformat(timespec="seconds")
+        spec = (recipe.spec_path, recipe.spec_folder, recipe.spec_toml, recipe.command, recipe.cwd,
+                json.dumps(recipe.environment), json.dumps([vars(f) for f in recipe.data_files]), now)
+        with self._faults("store the study's provenance"):
+            self._db.execute("BEGIN")
+            try:
+                self._db.executemany(f"INSERT OR REPLACE INTO provenance VALUES ({', '.join('?' * 11)})",
+                                     [(recipe.spec_sha256, sha, toml, *spec)
+                                      for sha, toml in recipe.presets.items()])
+            except BaseException:
+                self._db.execute("ROLLBACK")
+                raise
+            self._db.execute("COMMIT")
+            self._db.execute("PRAGMA wal_checkpoint(TRUNCATE)")  # into the main file: the runs get the log
+
+    def recipe(self, spec_sha256: str | None = None) -> Recipe | None:
+        """The recipe of ``spec_sha256`` (default: the spec recorded last), its presets those recorded
+        for it; the command, versions and data files of the latest record. None: nothing recorded
+        (a store written before provenance was kept)."""
+        with self._faults("read the results store"):
+            if spec_sha256 is None:
+                row = self._db.execute("SELECT spec_sha256 FROM provenance ORDER BY rowid DESC "
+                                       "LIMIT 1").fetchone()
+                if row is None:
+                    return None
+                spec_sha256 = row[0]
+            rows = self._db.execute("SELECT * FROM provenance WHERE spec_sha256 = ? ORDER BY rowid",
+                                    (spec_sha256,)).fetchall()
+        if not rows:
+            return None
+        latest = rows[-1]  # INSERT OR REPLACE gives a replaced row a new rowid
+        return Recipe(spec_sha256=spec_sha256, spec_path=latest[3], spec_folder=latest[4],
+                      spec_toml=latest[5], presets={r[1]: r[2] for r in rows}, command=latest[6],
+                      cwd=latest[7], environment=json.loads(latest[8]),
+                      data_files=tuple(DataFile(**f) for f in json.loads(latest[9])))
 
     def keys(self, spec_sha256: str | None = None) -> set[Key]:
         sql, args = "SELECT spec_sha256, preset_sha256, seed FROM runs", ()

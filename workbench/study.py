@@ -47,12 +47,13 @@ from concurrent.futures.process import BrokenProcessPool
 from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass
 from pathlib import Path
+from statistics import median
 from typing import Protocol
 
 from threadpoolctl import threadpool_limits
 
 from workbench import __version__
-from workbench.result import Result
+from workbench.result import Result, html_table
 from workbench.solvers import ALGORITHMS, SolverPreset, resolve_options, solve
 from workbench.solvers.base import check_seed
 from workbench.spec import Roots, Spec, SpecError, check_preset, load_preset, load_spec, resolve
@@ -472,6 +473,30 @@ class Outcome:
         """How many of the results are ``failed`` runs."""
         return sum(r.status == "failed" for r in self.results)
 
+    def _repr_html_(self) -> str:
+        """The comparison as a compact HTML table in Jupyter: per solver, its runs by status, the best
+        value of each objective its successful runs reached (over their fronts, for several
+        objectives), and the median evaluations and wall time."""
+        c = self.comparison
+        rows = []
+        for preset in c.presets:
+            runs = [r for r in self.results if r.preset_sha256 == preset.sha256]
+            ok = [r for r in runs if r.ok]
+            best = []
+            for o in c.spec.objectives:
+                values = [v for r in ok for v in ([p["objectives"][o.name] for p in r.pareto] if r.pareto
+                                                  else [r.objectives.get(o.name)]) if v is not None]
+                best.append((min if o.sense == "min" else max)(values) if values else None)
+            statuses = ", ".join(f"{s} {n}" for s, n in Counter(r.status for r in runs).most_common())
+            rows.append((preset.name, len(runs), statuses, *best,
+                         median([r.n_evaluations for r in runs]) if runs else None,
+                         median([r.wall_time_s for r in runs]) if runs else None))
+        header = ("solver", "runs", "status", *(f"best {o.name} ({o.sense})" for o in c.spec.objectives),
+                  "median evaluations", "median wall time (s)")
+        caption = (f"{c.spec.name}: {len(self.results)} runs ({self.failed} failed), {self.ran_now} run now; "
+                   f"store {self.store}")
+        return html_table(caption, header, rows)
+
 
 Progress = Callable[[int, int], None]
 """``progress(stored, total)``: the plan's runs in the store so far, of all; called at the start
@@ -480,7 +505,7 @@ and after each stored result."""
 
 def compare(spec: Spec | str | Path, solvers: Iterable[PresetLike] | None, seeds: Iterable[int] | None,
             store: StoreLike, executor: Executor | None = None, *, roots: Roots = (),
-            progress: Progress | None = None) -> Outcome:
+            progress: Progress | None = None, command: str | None = None) -> Outcome:
     """Run every solver x every seed on ``spec`` that ``store`` does not hold yet; return them all.
 
     Parameters
@@ -501,6 +526,9 @@ def compare(spec: Spec | str | Path, solvers: Iterable[PresetLike] | None, seeds
         Folders searched for bare spec and preset names before the installation's catalogue.
     progress
         Called as ``progress(stored, total)`` at the start and after each stored result.
+    command
+        The command line that asked for the study, kept in the store's provenance (its report's
+        reproduction block); None: this call, as :func:`workbench.report.provenance.python_call`.
 
     Raises
     ------
@@ -526,22 +554,30 @@ def compare(spec: Spec | str | Path, solvers: Iterable[PresetLike] | None, seeds
     if seeds is None:
         seeds = spec.study.seeds if spec.study else range(DEFAULT_REPEATS)
     comparison = Comparison(spec, tuple(check(spec, solvers, roots)), check_seeds(seeds))
-    return compare_all([comparison], [store], executor, progress=progress)[0]
+    return compare_all([comparison], [store], executor, progress=progress, command=command)[0]
 
 
 def compare_all(studies: Sequence[Comparison], stores: Sequence[StoreLike], executor: Executor | None = None,
-                *, progress: Progress | None = None) -> list[Outcome]:
+                *, progress: Progress | None = None, command: str | None = None) -> list[Outcome]:
     """Run several studies through one executor (its workers never wait between studies), each into
     its own store (``stores[i]`` for ``studies[i]``); one :class:`Outcome` per study.
 
+    Before anything runs, each store records its study's :class:`~workbench.store.Recipe` (spec and
+    preset texts, ``command``, versions; see :func:`compare`).
+
     Raises what :func:`compare` raises.
     """
+    from workbench.report import provenance  # the report package draws; workers need none of it
+
     executor = executor or SerialExecutor()
     plans = [c.plan() for c in studies]
     runs = [r for runs_of in plans for r in runs_of]
     with ExitStack() as stack:
         opened = [s if isinstance(s, Store) else stack.enter_context(Store(s)) for s in stores]
         by_spec = {c.spec.sha256: s for c, s in zip(studies, opened, strict=True)}
+        for c, s in zip(studies, opened, strict=True):
+            s.record(provenance.recipe(c.spec, c.presets, command or provenance.python_call(
+                c.spec, c.presets, c.seeds, s.path)))
         todo = [missing(runs_of, by_spec[c.spec.sha256]) for runs_of, c in zip(plans, studies)]
         now = {r.key for runs_of in todo for r in runs_of}
         stored = len(runs) - sum(map(len, todo))

@@ -7,11 +7,12 @@ import io
 import numpy as np
 import pytest
 
-from workbench.figures import Curve, LinePlot, curves_of
+from workbench.figures import LINESTYLES, PALETTE, Curve, LinePlot, curves_of, series_style, series_styles
 from workbench.report import plots
 from workbench.report.plots import (
     MAX_POINTS,
     convergence_svg,
+    ecdf_svg,
     line_plot_svg,
     median_band,
     pareto_svg,
@@ -86,12 +87,8 @@ def test_svg_is_deterministic():
 
 
 def _savefig_svg(fig) -> str:
-    """matplotlib's own serialisation: ``savefig`` with its layout pass, our log tick labels."""
-    for ax in fig.axes:
-        for axis in (ax.xaxis, ax.yaxis):
-            if axis.get_scale() == "log":
-                axis.set_major_formatter(plots._LogTickFormatter())
-                axis.set_minor_formatter(plots._LogTickFormatter(minor=True))
+    """matplotlib's own serialisation: ``savefig`` with its layout pass, our tick labels."""
+    plots._format_ticks(fig)
     buf = io.StringIO()
     fig.savefig(buf, format="svg", metadata={"Date": None})
     return buf.getvalue()[buf.getvalue().index("<svg"):].strip()
@@ -131,7 +128,7 @@ def test_each_curve_is_drawn_in_its_declared_style(monkeypatch):
     assert [lines[k].get_marker() for k in ("estimate", "wheels")] == ["o", "s"]  # a shape each
     assert {lines[k].get_color() for k in ("estimate", "wheels")} == {"black"}
     assert ax.get_aspect() == 1.0 and (ax.get_xscale(), ax.get_yscale()) == ("linear", "log")
-    assert [t.get_text() for t in ax.get_legend().get_texts()] == list(lines)
+    assert _legend_texts(ax.get_figure()) == list(lines)
 
 
 @pytest.mark.parametrize(("build", "message"), [
@@ -151,3 +148,112 @@ def test_curve_data_is_a_frozen_copy():
     curve = Curve(x, x ** 2)
     x[0] = 5.0
     assert curve.x[0] == 1.0 and not curve.x.flags.writeable
+
+
+# ------------------------------------------------------------ issue 12: plot defects
+def _drawn_figure(monkeypatch, build):
+    """The matplotlib figure ``build()`` draws, as serialised (laid out and drawn once)."""
+    figures = []
+    serialise = plots._to_svg
+    monkeypatch.setattr(plots, "_to_svg", lambda fig: figures.append(fig) or serialise(fig))
+    build()
+    return figures[0]
+
+
+def _legend_texts(fig) -> list[str]:
+    legends = [*fig.legends, *(ax.get_legend() for ax in fig.axes if ax.get_legend())]
+    return [t.get_text() for legend in legends for t in legend.get_texts()]
+
+
+@pytest.mark.parametrize("name", [n for n in FIGURES if not n.endswith("-empty")] + ["ecdf"])
+def test_legend_is_outside_the_data_area(monkeypatch, name):
+    build = FIGURES.get(name, lambda: ecdf_svg({"ipopt": [(16, 1.0)], "ga": []}, n_runs={"ga": 3}, xmax=2000))
+    fig = _drawn_figure(monkeypatch, build)
+    renderer = fig.canvas.get_renderer() if hasattr(fig.canvas, "get_renderer") else fig._get_renderer()
+    legends = [*fig.legends, *(ax.get_legend() for ax in fig.axes if ax.get_legend())]
+    assert legends
+    for legend in legends:
+        box = legend.get_window_extent(renderer)
+        for ax in fig.axes:
+            if ax.axison:  # the legend cell of a scatter matrix has no axes drawn
+                data = ax.get_window_extent(renderer)
+                # disjoint boxes: no pixel of the legend on the axes' data area
+                assert box.x0 >= data.x1 or box.x1 <= data.x0 or box.y0 >= data.y1 or box.y1 <= data.y0
+
+
+def test_equal_aspect_draws_one_millimetre_as_long_on_both_axes(monkeypatch):
+    t = np.linspace(0, 2 * np.pi, 200)  # the CoG close-up of the issue: a 6.69 × 2.28 mm ellipse
+    plot = LinePlot("close-up", {"95 % confidence ellipse": Curve(6.69 * np.cos(t), 2.28 * np.sin(t)),
+                                 "estimate": Curve([0.0], [0.0], "highlight")},
+                    xlabel="x (mm)", ylabel="z (mm)", xscale="linear", yscale="linear", equal_aspect=True)
+    ax = _drawn_figure(monkeypatch, lambda: line_plot_svg(plot)).axes[0]
+    (x0, y0), (x1, y1) = ax.transData.transform([[0.0, 0.0], [1.0, 1.0]])
+    # matplotlib's adjustable="datalim" leaves a mismatch below 0.5 % (Axes.apply_aspect)
+    assert (x1 - x0) / (y1 - y0) == pytest.approx(1.0, rel=5e-3)
+
+
+def test_a_flat_single_run_has_no_offset_notation_and_no_magnified_noise(monkeypatch):
+    # the issue's single-run plot: a converged value with 1e-13 noise in its last digits
+    history = [[1, 0.5306], *([k, 0.5306 + 1e-13 * (-1) ** k] for k in range(2, 40))]
+    ax = _drawn_figure(monkeypatch, lambda: convergence_svg({"ipopt": [history]})).axes[0]
+    assert ax.yaxis.get_offset_text().get_text() == "" and ax.xaxis.get_offset_text().get_text() == ""
+    lo, hi = ax.get_ylim()
+    assert hi - lo >= plots.RTOL / 100 * 0.5306  # differences below RTOL/100 are rounding, not progress
+    labels = [t.get_text() for t in ax.get_yticklabels() if t.get_text() and lo <= t.get_position()[1] <= hi]
+    # plain numbers near the value itself (0.5305996 … 0.5306004), not "+5.306e-1" beside the axis
+    assert labels and all(abs(float(label) - 0.5306) <= hi - lo for label in labels)
+
+
+def test_the_gap_to_the_best_known_value_is_on_a_log_axis(monkeypatch):
+    gaps = [[1, 3e-4], [10, 2e-4], [20, 1e-4]]  # a factor 3: matplotlib's linear default before
+    ax = _drawn_figure(monkeypatch, lambda: convergence_svg({"slsqp": [gaps]}, target=1e-4)).axes[0]
+    assert ax.get_yscale() == "log" and ax.yaxis.get_offset_text().get_text() == ""
+
+
+@pytest.mark.parametrize("span", [(1e-4, 1e-2), (1e-7, 3e-6), (0.002, 50.0), (2e-5, 9e-5)])
+def test_tick_labels_use_one_notation_per_axis(monkeypatch, span):
+    gaps = [[1, span[1]], [100, span[0]]]
+    ax = _drawn_figure(monkeypatch, lambda: convergence_svg({"ga": [gaps]}, target=span[0])).axes[0]
+    lo, hi = ax.get_ylim()
+    ticks = [*ax.get_yticklabels(), *ax.get_yticklabels(minor=True)]
+    labels = [t.get_text() for t in ticks if t.get_text() and lo <= t.get_position()[1] <= hi]
+    assert labels
+    assert len({"×10" in label for label in labels}) == 1, labels
+
+
+def _line_styles(monkeypatch, build) -> dict[str, tuple[str, str]]:
+    fig = _drawn_figure(monkeypatch, build)
+    return {line.get_label().split(" (")[0]: (line.get_color(), line.get_linestyle())
+            for line in fig.axes[0].get_lines() if not line.get_label().startswith("_")}
+
+
+def test_a_solver_keeps_its_colour_and_line_style_in_every_report(monkeypatch):
+    run = [[1, 3.0], [16, 1.0]]
+    one = _line_styles(monkeypatch, lambda: convergence_svg({"ga": [run], "ipopt": [run]}))
+    other = _line_styles(monkeypatch, lambda: convergence_svg({"ipopt": [run], "de": [run], "pso": [run]}))
+    assert one["ipopt"] == other["ipopt"]
+    ecdf = _line_styles(monkeypatch, lambda: ecdf_svg({"ipopt": [(16, 1.0)]}, n_runs={}, xmax=100))
+    assert ecdf["ipopt"] == one["ipopt"]
+    assert one["ipopt"][0] == series_style("ipopt").color in PALETTE
+
+
+@pytest.mark.parametrize("names", [
+    ["ipopt", "slsqp", "ga", "pso", "gapso", "ica", "de"],  # the 7-solver comparisons
+    ["ipopt", "ica", "ga", "pso", "de", "hinf_balanced", "musyn", "lqg", "passive"],
+    [f"s{i}" for i in range(20)],  # any names, as long as no colour has more than 4 of them
+])
+def test_solvers_of_one_figure_differ_in_colour_or_line_style(names):
+    # IPOPT and SLSQP reach the same optimum in as many evaluations: one must not hide the other
+    styles = series_styles(names)
+    per_colour = max(sum(s.color == c for s in styles.values()) for c in PALETTE)
+    assert per_colour <= len(LINESTYLES)
+    assert len({(s.color, s.linestyle) for s in styles.values()}) == len(names)
+    assert {k: v.color for k, v in styles.items()} == {k: series_style(k).color for k in names}
+
+
+def test_a_solver_never_on_target_stays_in_the_legend(monkeypatch):
+    fig = _drawn_figure(monkeypatch, lambda: ecdf_svg({"ipopt": [(16, 1.0)], "ga": []},
+                                                      n_runs={"ipopt": 3, "ga": 3}, xmax=2000))
+    assert _legend_texts(fig) == ["ipopt (3 runs)", "ga (3 runs, none on target)"]
+    fig = _drawn_figure(monkeypatch, lambda: convergence_svg({"ipopt": [[[4, 1.0]]], "ga": [[[1, None]]]}))
+    assert "ga (no feasible point)" in _legend_texts(fig)

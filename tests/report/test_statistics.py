@@ -18,6 +18,8 @@ from workbench.report.statistics import (
     rank_sum_p,
     run_hypervolumes,
     run_table,
+    smallest_p,
+    tolerance_gaps,
     within,
 )
 from workbench.result import Result
@@ -156,17 +158,54 @@ def test_rank_sum_p_against_textbook_values():
 
 def test_comparison_table_p_value_against_the_best_median(results):
     a, b = comparison_table(problem("min"), results)
-    # medians: A (1.00005 + 3) / 2, B (1 + 1.0002) / 2 -> B is the reference
+    # median relative gaps to f* = 1 (gaps <= 1e-4 count as 0): A (0, 0, 2, 4) -> 1, B (2e-4, 0) -> 1e-4
     assert a["p_reference"] == b["p_reference"] == "B"
-    assert b["p_value"] is None
-    # A's feasible values 1, 1.00005, 3, 5 against B's 1, 1.0002: pairs won by A count 1,
-    # ties 1/2, so U_A = 0.5 + 1 + 2 + 2 = 5.5 of n1 n2 = 8; with a tie (the two 1.0) the
-    # p-value is the tie-corrected normal one: var = n1 n2 / 12 (n + 1 - (2^3 - 2) / (n (n - 1)))
-    var = 4 * 2 / 12 * (7 - (2 ** 3 - 2) / (6 * 5))
-    z = (abs(5.5 - 4) - 0.5) / np.sqrt(var)
-    assert a["p_value"] == pytest.approx(2 * norm.sf(z))
+    assert b["p_value"] is None and b["p_status"] == "reference"
+    # 4 against 2 runs: even complete separation gives p = 2 / C(6, 2) = 0.133 > 0.05, so no test
+    assert a["p_value"] is None and a["p_status"] == "too few runs"
     (c,) = comparison_table(problem("max"), [run("C", 0, 1.0)])
-    assert c["p_reference"] == "C" and c["p_value"] is None
+    assert c["p_reference"] == "C" and c["p_value"] is None and c["p_status"] == "reference"
+
+
+def test_smallest_p_of_a_rank_sum_test():
+    # exact two-sided p of complete separation: 2 / C(n1 + n2, n1)
+    assert smallest_p(3, 3) == pytest.approx(2 / 20)
+    assert smallest_p(4, 4) == pytest.approx(2 / 70)
+    assert smallest_p(1, 1) == 1.0  # 2 / C(2, 1) = 1
+
+
+def test_three_runs_per_solver_are_too_few_for_a_test():
+    # 3 against 3 completely separated values: the exact p is 0.1 at best, never below 0.05
+    runs = [run("A", k, 1.0) for k in range(3)] + [run("B", k, f) for k, f in enumerate((2.0, 3.0, 4.0))]
+    a, b = comparison_table(problem("min"), runs)
+    assert a["p_status"] == "reference" and b["p_status"] == "too few runs"
+    assert b["p_value"] is None
+
+
+def test_a_difference_inside_the_tolerance_picks_no_reference_and_is_not_tested():
+    # DE ends 1e-9 (relative) below IPOPT on every seed: inside the 1e-4 success tolerance. Both
+    # succeed always; IPOPT needs 20 evaluations, DE 2000, so IPOPT is the reference and DE is tied.
+    ipopt = [run("ipopt", k, 2.0, [(20, 2.0)]) for k in range(5)]
+    de = [run("de", k, 2.0 * (1 - 1e-9), [(2000, 2.0 * (1 - 1e-9))], status="budget") for k in range(5)]
+    de_row, ipopt_row = comparison_table(problem("min"), [*de, *ipopt])
+    assert de_row["p_reference"] == "ipopt" and ipopt_row["p_status"] == "reference"
+    assert de_row["p_status"] == "tied" and de_row["p_value"] is None
+
+
+def test_p_value_on_gaps_with_the_tolerance_as_ties():
+    # A's five values lie within 1e-4 of f* = 1: five tied zero gaps. B's gaps are 1, 2, 3, 4, 5.
+    # U_B = 0; n1 = n2 = 5, one tie group of 5: var = 25/12 (11 - (5^3 - 5) / (10 * 9)), and
+    # scipy's asymptotic p with continuity correction (raw values, without ties, would give
+    # the exact 2 / C(10, 5) = 0.00794 instead)
+    a_values = (1.0, 1.00005, 1.00002, 1.0, 1.00009)
+    runs = [run("A", k, f) for k, f in enumerate(a_values)] + [run("B", k, 1.0 + k + 1) for k in range(5)]
+    a, b = comparison_table(problem("min"), runs)
+    var = 25 / 12 * (11 - (5 ** 3 - 5) / (10 * 9))
+    z = (abs(0 - 12.5) - 0.5) / np.sqrt(var)
+    assert a["p_status"] == "reference" and b["p_status"] == "tested"
+    assert b["p_value"] == pytest.approx(2 * norm.sf(z), rel=1e-9)  # same formula, rounding only
+    assert tolerance_gaps([1.0, 1.00005, 1.5], 1.0, 1.0) == pytest.approx([0.0, 0.0, 0.5])
+    assert tolerance_gaps([-3.0, -2.0], -2.0, -1.0) == pytest.approx([0.5, 0.0])  # maximise
 
 
 def test_comparison_table_location_of_the_final_x():

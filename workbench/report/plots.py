@@ -34,9 +34,9 @@ from matplotlib.backends.backend_svg import FigureCanvasSVG
 from matplotlib.figure import Figure
 from matplotlib.ticker import Formatter
 
-from workbench.figures import LinePlot
-from workbench.report.formatting import format_number
-from workbench.report.statistics import best_so_far
+from workbench.figures import LinePlot, SeriesStyle, series_styles
+from workbench.report.formatting import _SUPERSCRIPT, format_number
+from workbench.report.statistics import RTOL, best_so_far
 
 MAX_POINTS = 400  # vertices per drawn line, after subsampling
 GRID_POINTS = 200  # evaluation-grid points for convergence curves
@@ -61,16 +61,35 @@ _SIZE = (6.4, 3.6)  # inches; scaled to the page width by CSS
 _styled = matplotlib.rc_context(_STYLE)  # decorator: the report style, no global state
 
 
-class _LogTickFormatter(Formatter):
-    """Log-axis tick labels written like the report's numbers (``0.1``, ``10``, ``1×10⁻⁶``).
+_PLAIN = (1e-3, 1e6)  # |tick| range :func:`format_number` writes positionally
 
-    Minor ticks are labelled (at 2, 3 and 5 × 10ⁿ) only when the axis spans
-    less than about one decade, so it never goes unlabelled. Faster than
+
+class _TickFormatter(Formatter):
+    """Tick labels written like the report's numbers, in one notation per axis: positional
+    (``0.001``, ``10``) when every visible major tick is in :data:`_PLAIN` (or zero), else
+    ``m×10ⁿ`` for all. Never an offset or a multiplier beside the axis.
+
+    On a log axis minor ticks are labelled (at 2, 3 and 5 × 10ⁿ) only when the
+    axis spans less than about one decade, so it never goes unlabelled; on a
+    linear axis labels carry the digits the tick step needs. Faster than
     matplotlib's mathtext labels, and no TeX-style glyph paths in the SVG.
     """
 
     def __init__(self, minor: bool = False):
         self.minor = minor
+
+    def _layout(self) -> tuple[bool, int | None]:
+        """(scientific, decimals): the notation of the whole axis; decimals None on a log axis."""
+        lo, hi = sorted(self.axis.get_view_interval())
+        ticks = np.asarray(self.axis.get_majorticklocs(), dtype=float)
+        ticks = ticks[(ticks >= lo - 1e-9 * abs(lo)) & (ticks <= hi + 1e-9 * abs(hi))]
+        nonzero = np.abs(ticks[ticks != 0])
+        scientific = bool(nonzero.size) and not ((nonzero >= _PLAIN[0]) & (nonzero < _PLAIN[1])).all()
+        if self.axis.get_scale() == "log" or ticks.size < 2:
+            return scientific, None
+        step = float(np.min(np.diff(ticks)))
+        scale = 10.0 ** math.floor(math.log10(nonzero.max())) if scientific else 1.0
+        return scientific, max(0, -math.floor(math.log10(step / scale) + 1e-9))
 
     def __call__(self, x: float, pos: int | None = None) -> str:
         if self.minor:
@@ -79,13 +98,22 @@ class _LogTickFormatter(Formatter):
                 return ""
             if round(x / 10 ** math.floor(math.log10(x) + 1e-9), 6) not in (2, 3, 5):
                 return ""
-        return _tick_label(x)
+        return _tick_label(float(x), *self._layout())
 
 
 @lru_cache(maxsize=4096)
-def _tick_label(x: float) -> str:
-    """:func:`format_number` to 3 digits; matplotlib formats each tick many times per figure."""
-    return format_number(x, 3)
+def _tick_label(x: float, scientific: bool, decimals: int | None) -> str:
+    """One tick label (see :class:`_TickFormatter`); matplotlib formats each tick many times per figure."""
+    if x == 0:
+        return "0"
+    if not scientific:
+        if decimals is None:
+            return format_number(x, 3)
+        return f"{x + 0.0:{',' if abs(x) >= 1e4 else ''}.{decimals}f}"
+    exponent = math.floor(math.log10(abs(x)) + 1e-9)
+    mantissa = x / 10.0 ** exponent
+    digits = f"{mantissa:.2f}".rstrip("0").rstrip(".") if decimals is None else f"{mantissa:.{decimals}f}"
+    return f"{digits}×10{str(exponent).translate(_SUPERSCRIPT)}"
 
 
 def _figure() -> tuple[Figure, Axes]:
@@ -100,11 +128,7 @@ def _to_svg(fig: Figure) -> str:
     frozen: ``savefig`` would otherwise first draw the whole figure invisibly
     to lay it out (the same SVG, about a fifth less time).
     """
-    for ax in fig.axes:
-        for axis in (ax.xaxis, ax.yaxis):
-            if axis.get_scale() == "log":
-                axis.set_major_formatter(_LogTickFormatter())
-                axis.set_minor_formatter(_LogTickFormatter(minor=True))
+    _format_ticks(fig)
     FigureCanvasSVG(fig)
     fig.get_layout_engine().execute(fig)
     fig.set_layout_engine(None)
@@ -112,6 +136,15 @@ def _to_svg(fig: Figure) -> str:
     fig.savefig(buf, format="svg", metadata={"Date": None})
     text = buf.getvalue()
     return text[text.index("<svg"):].strip()
+
+
+def _format_ticks(fig: Figure) -> None:
+    """Every axis of ``fig`` labelled by :class:`_TickFormatter` (minor ticks too on a log axis)."""
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            axis.set_major_formatter(_TickFormatter())
+            if axis.get_scale() == "log":
+                axis.set_minor_formatter(_TickFormatter(minor=True))
 
 
 def _subsample(*arrays: np.ndarray, n: int = MAX_POINTS) -> tuple[np.ndarray, ...]:
@@ -126,6 +159,13 @@ def _subsample(*arrays: np.ndarray, n: int = MAX_POINTS) -> tuple[np.ndarray, ..
 def _colors(keys: Mapping[str, object], colors: Mapping[str, str] | None) -> dict[str, str]:
     """``colors`` completed with the colour cycle for keys it does not name."""
     return {k: (colors or {}).get(k, f"C{i % 8}") for i, k in enumerate(keys)}
+
+
+def _solver_styles(solvers: Mapping[str, object], colors: Mapping[str, str] | None) -> dict[str, SeriesStyle]:
+    """Each solver's fixed style (:func:`workbench.figures.series_styles`), its colour replaced
+    where ``colors`` names one."""
+    return {s: SeriesStyle((colors or {}).get(s, st.color), st.linestyle, st.marker)
+            for s, st in series_styles(solvers).items()}
 
 
 _HIGHLIGHT_MARKERS = "osD^v"  # one shape per highlighted curve, in order
@@ -166,8 +206,7 @@ def line_plot_svg(plot: LinePlot) -> str:
         ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel(plot.xlabel)
     ax.set_ylabel(plot.ylabel)
-    if plot.curves:
-        ax.legend(frameon=False)
+    _legend_or_note(ax, "nothing to draw")
     return _to_svg(fig)
 
 
@@ -244,8 +283,14 @@ def convergence_svg(histories: Mapping[str, Sequence[Sequence[Sequence[float]]]]
     """Median best-so-far vs evaluations per solver, with the IQR across seeds.
 
     Each run's step history is read on a common, log-spaced evaluation grid
-    (:func:`median_band`); a solver's curve ends, with a dot, at the last
-    evaluation any of its runs recorded.
+    (:func:`median_band`); a solver's curve ends, with its marker, at the last
+    evaluation any of its runs recorded; a solver without a feasible point is
+    still in the legend. Solvers keep their colour, line style and marker in
+    every report (:func:`workbench.figures.series_style`). The y axis is
+    logarithmic when every value is positive and a target is drawn (a gap to
+    the best known value and its success threshold) or the values span more
+    than a factor 20; a linear axis spans at least :data:`RTOL` / 100 of the
+    largest value, so rounding noise is not magnified into a curve.
 
     Parameters
     ----------
@@ -260,8 +305,8 @@ def convergence_svg(histories: Mapping[str, Sequence[Sequence[Sequence[float]]]]
     target_label
         Its legend entry.
     colors
-        Solver name to matplotlib colour, to keep solvers alike across figures
-        (default: the colour cycle in the order of ``histories``).
+        Solver name to a colour replacing its own (default: the solver's own,
+        :func:`workbench.figures.series_style`).
 
     Returns
     -------
@@ -276,23 +321,28 @@ def convergence_svg(histories: Mapping[str, Sequence[Sequence[Sequence[float]]]]
         lo = max(points[:, 0].min(), 1.0)
         hi = max(max(ends), lo * 1.0001)
         grid = np.unique([*np.geomspace(lo, hi, GRID_POINTS), *ends])
-        colors = _colors(histories, colors)
-        for solver, runs in histories.items():
-            q25, med, q75 = median_band(runs, grid, sense)
-            seen = np.isfinite(med)
-            if not seen.any():
-                continue
-            label = f"{solver} (median of {len(runs)})" if len(runs) > 1 else solver
-            ax.step(grid[seen], med[seen], where="post", linewidth=1.5, label=label,
-                    color=colors[solver])
-            ax.plot(grid[seen][-1], med[seen][-1], "o", markersize=3.5, color=colors[solver])
-            if len(runs) > 1:
-                ax.fill_between(grid[seen], q25[seen], q75[seen], step="post", alpha=0.2,
-                                color=colors[solver], linewidth=0)
         ax.set_xscale("log")
         values = [*points[:, 1], *([target] if target is not None else [])]
-        if min(values) > 0 and max(values) / min(values) > 20:
+        if min(values) > 0 and (target is not None or max(values) / min(values) > 20):
             ax.set_yscale("log")
+        else:
+            _widen_to_noise(ax, np.asarray(values, dtype=float))
+    styles = _solver_styles(histories, colors)
+    for solver, runs in histories.items():
+        style = styles[solver]
+        q25, med, q75 = median_band(runs, grid, sense) if len(points) else np.full((3, 0), np.nan)
+        seen = np.isfinite(med)
+        if not seen.any():  # still in the legend: a solver that never found a feasible point
+            ax.plot([], [], linestyle=style.linestyle, color=style.color, marker=style.marker,
+                    label=f"{solver} (no feasible point)")
+            continue
+        label = f"{solver} (median of {len(runs)})" if len(runs) > 1 else solver
+        ax.step(grid[seen], med[seen], where="post", linewidth=1.5, label=label, color=style.color,
+                linestyle=style.linestyle)
+        ax.plot(grid[seen][-1], med[seen][-1], style.marker, markersize=4, color=style.color)
+        if len(runs) > 1:
+            ax.fill_between(grid[seen], q25[seen], q75[seen], step="post", alpha=0.2,
+                            color=style.color, linewidth=0)
     if target is not None:
         ax.axhline(target, color="#555555", linestyle="--", linewidth=0.9, label=target_label)
     ax.set_xlabel("model evaluations")
@@ -347,9 +397,9 @@ def pareto_svg(fronts: Mapping[str, Sequence[np.ndarray]], *, xlabel: str, ylabe
         grid = fig.subplots(2, 2)
         axes, legend_cell = [grid[0, 0], grid[1, 0], grid[1, 1]], grid[0, 1]
     best = dict(best or {})
-    colors = _colors(fronts, colors)
+    styles = _solver_styles(fronts, colors)
     for ax, (i, j) in zip(axes, pairs, strict=True):
-        _draw_fronts(ax, fronts, i, j, best, reference, colors, joined=zlabel is None)
+        _draw_fronts(ax, fronts, i, j, best, reference, styles, joined=zlabel is None)
         if baseline is not None:
             ax.plot(baseline[i], baseline[j], _BASELINE_MARKER, color="black", markersize=9, zorder=6,
                     label="baseline", linestyle="none")
@@ -368,11 +418,11 @@ def pareto_svg(fronts: Mapping[str, Sequence[np.ndarray]], *, xlabel: str, ylabe
 
 
 def _draw_fronts(ax: Axes, fronts: Mapping[str, Sequence[np.ndarray]], i: int, j: int,
-                 best: Mapping[str, int], reference: str | None, colors: Mapping[str, str],
+                 best: Mapping[str, int], reference: str | None, styles: Mapping[str, SeriesStyle],
                  joined: bool) -> None:
     """Every run's front in the plane of objectives ``i`` and ``j`` (see :func:`pareto_svg`)."""
     for solver in fronts:
-        color = colors[solver]
+        color, marker = styles[solver].color, styles[solver].marker
         runs = [np.atleast_2d(np.asarray(F, dtype=float)) for F in fronts[solver]]
         runs = [F[np.argsort(F[:, i])] for F in runs if F.size]
         if not runs:
@@ -381,10 +431,10 @@ def _draw_fronts(ax: Axes, fronts: Mapping[str, Sequence[np.ndarray]], i: int, j
         for k, F in enumerate(runs):
             x, y = _subsample(F[:, i], F[:, j])
             if solver == reference and k == pick:
-                ax.plot(x, y, "--o" if joined else "o", color=color, markersize=4.5, linewidth=0.9,
-                        markerfacecolor="none", label=f"{solver} (reference)", zorder=2)
+                ax.plot(x, y, marker, linestyle="--" if joined else "none", color=color, markersize=4.5,
+                        linewidth=0.9, markerfacecolor="none", label=f"{solver} (reference)", zorder=2)
             elif k == pick:
-                ax.plot(x, y, "o", color=color, markersize=3.0, zorder=4,
+                ax.plot(x, y, marker, linestyle="none", color=color, markersize=3.0, zorder=4,
                         label=f"{solver} (best of {len(runs)})" if len(runs) > 1 else solver)
             else:
                 ax.plot(x, y, ".", color=color, markersize=2.5, alpha=0.4, zorder=3)
@@ -400,7 +450,7 @@ def ecdf_svg(curves: Mapping[str, Sequence[tuple[float, float]]], *, n_runs: Map
     curves
         Solver name to its ECDF steps ``[(evaluations, fraction), ...]``
         (:func:`workbench.report.statistics.ecdf`); a solver with no step
-        draws nothing.
+        (never on target) is a line at 0, still in the legend.
     n_runs
         Solver name to its number of runs, for the legend.
     xmax
@@ -414,30 +464,49 @@ def ecdf_svg(curves: Mapping[str, Sequence[tuple[float, float]]], *, n_runs: Map
         The ``<svg>`` element.
     """
     fig, ax = _figure()
-    colors = _colors(curves, colors)
+    styles = _solver_styles(curves, colors)
     starts = [steps[0][0] for steps in curves.values() if steps]
     lo = max(min(starts, default=1.0) / 2, 1.0)  # every curve starts at 0 left of its first step
     for solver, steps in curves.items():
-        if not steps:
+        style, runs = styles[solver], n_runs.get(solver, len(steps))
+        if not steps:  # never on target: a line at 0, and in the legend
+            ax.plot([lo, max(xmax, lo)], [0.0, 0.0], linewidth=1.5, color=style.color,
+                    linestyle=style.linestyle, label=f"{solver} ({runs} runs, none on target)")
             continue
         n, frac = np.array(steps, dtype=float).T
         x = np.r_[lo, n, max(xmax, n[-1])]
         y = np.r_[0.0, frac, frac[-1]]
-        ax.step(x, y, where="post", linewidth=1.5, color=colors[solver],
-                label=f"{solver} ({n_runs.get(solver, len(steps))} runs)")
-    if starts:
+        ax.step(x, y, where="post", linewidth=1.5, color=style.color, linestyle=style.linestyle,
+                label=f"{solver} ({runs} runs)")
+        ax.plot(n, frac, style.marker, color=style.color, markersize=4, markerfacecolor="none",
+                linestyle="none")
+    if curves:
         ax.set_xscale("log")
     ax.set_ylim(-0.02, 1.02)
     ax.set_xlabel("model evaluations")
     ax.set_ylabel("fraction of runs on target")
-    _legend_or_note(ax, "no run reached the target", loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    _legend_or_note(ax, "no run reached the target")
     return _to_svg(fig)
 
 
-def _legend_or_note(ax: Axes, note: str, **placement: object) -> None:
-    """A legend (placed by matplotlib's ``loc`` etc. in ``placement``) when something was
-    drawn, else ``note`` in the middle of the axes."""
-    if ax.get_legend_handles_labels()[0]:
-        ax.legend(frameon=False, fontsize=8, **placement)
+def _legend_or_note(ax: Axes, note: str) -> None:
+    """A legend outside the data area, to the right of the axes (the constrained layout makes
+    room for it), when something was drawn; else ``note`` in the middle of the axes."""
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        ax.get_figure().legend(handles, labels, frameon=False, fontsize=8, loc="outside right upper")
     else:
         ax.text(0.5, 0.5, note, transform=ax.transAxes, ha="center", va="center", color="#777777")
+
+
+def _widen_to_noise(ax: Axes, values: np.ndarray) -> None:
+    """Let a linear y axis span at least :data:`RTOL` / 100 of the largest ``|values|``, centred on
+    them: differences below that (rounding, a solver's last digits) are not drawn as a curve."""
+    finite = values[np.isfinite(values)]
+    if not finite.size:
+        return
+    lo, hi = float(finite.min()), float(finite.max())
+    floor = RTOL / 100 * float(np.abs(finite).max())
+    if floor > 0 and hi - lo < floor:
+        middle = (lo + hi) / 2
+        ax.set_ylim(middle - floor, middle + floor)

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import datetime as dt
 import math
+import tomllib
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -23,21 +24,22 @@ from markupsafe import Markup
 from workbench import __version__
 from workbench.figures import LinePlot
 from workbench.problems.base import Problem
-from workbench.report import statistics
+from workbench.report import provenance as environments
+from workbench.report import statistics, verdict
 from workbench.report.formatting import format_number, format_unit
 from workbench.report.plots import convergence_svg, ecdf_svg, line_plot_svg, pareto_svg
 from workbench.result import Result
 
 if TYPE_CHECKING:
     from workbench.solvers.base import SolverPreset
+    from workbench.store import Recipe
 
 REFERENCE_ALGORITHM = "ipopt"  # presets of this algorithm ("casadi.ipopt") give the reference front
-BOUND_RTOL = 1e-6  # a variable this close (relative to its range) to a bound is "at bound"
 
 
 # ------------------------------------------------------------------ public API
 def render_run(problem: Problem, result: Result, out_dir: Path,
-               preset: SolverPreset | None = None) -> Path:
+               preset: SolverPreset | None = None, recipe: Recipe | None = None) -> Path:
     """Write the report of one run to ``out_dir/index.html``.
 
     Parameters
@@ -50,6 +52,9 @@ def render_run(problem: Problem, result: Result, out_dir: Path,
         Directory to write to (created if missing).
     preset
         The solver preset, shown in the provenance footer when given.
+    recipe
+        What reproduces the run (command, spec text, data files, versions), shown in the
+        reproduction block; None: the block says the report has none.
 
     Returns
     -------
@@ -65,12 +70,13 @@ def render_run(problem: Problem, result: Result, out_dir: Path,
         title=_title(problem), problem=problem_view(problem), run=solution_view(problem, result),
         designs=_design_section(problem, [result]),
         figures=figures,
-        provenance=provenance_view(problem, [result], {result.solver: preset} if preset else {}))
+        provenance=provenance_view(problem, [result], {result.solver: preset} if preset else {}, recipe))
     return _write(out_dir, page)
 
 
 def render_comparison(problem: Problem, results: Sequence[Result], out_dir: Path,
-                      presets: Mapping[str, SolverPreset] | None = None) -> Path:
+                      presets: Mapping[str, SolverPreset] | None = None,
+                      recipe: Recipe | None = None) -> Path:
     """Write the comparison report of many runs (every solver × seeds) to ``out_dir/index.html``.
 
     Parameters
@@ -87,6 +93,8 @@ def render_comparison(problem: Problem, results: Sequence[Result], out_dir: Path
         first preset whose algorithm is IPOPT (``"casadi.ipopt"``) is the
         gradient ε-constraint sweep whose front is the hypervolume reference;
         without one, the solver named ``"ipopt"`` is.
+    recipe
+        What reproduces the runs, shown in the reproduction block (see :func:`render_run`).
 
     Returns
     -------
@@ -98,26 +106,28 @@ def render_comparison(problem: Problem, results: Sequence[Result], out_dir: Path
                       if p.algorithm.rsplit(".", 1)[-1] == REFERENCE_ALGORITHM),
                      statistics.REFERENCE_SOLVER)
     multi = problem.n_obj > 1
-    colors = {s: f"C{i % 8}" for i, s in enumerate(dict.fromkeys(r.solver for r in results))}
     runs = statistics.run_table(problem, results, reference_solver=reference)
     table = statistics.comparison_table(problem, results, reference_solver=reference)
     best = _best_run(problem, results, runs, reference)
+    gradient = _gradient_solvers(results, presets)
+    summary = verdict.verdict(problem, results, best, table=table, runs=runs, gradient=gradient,
+                              baseline=_baseline_outputs(problem) if best else {}, reference=reference)
     figures = []
     if any(r.history for r in results):
-        figures.append(_convergence_figure(problem, results, colors, relative=True))
+        figures.append(_convergence_figure(problem, results, relative=True))
     if multi and any(r["feasible"] for r in runs):
-        figures.append(_pareto_figure(problem, results, reference, colors))
+        figures.append(_pareto_figure(problem, results, reference))
     if not multi and any(r["success"] for r in runs):
-        figures.append(_ecdf_figure(results, table, colors))
+        figures.append(_ecdf_figure(results, table))
     page = _template("comparison.html").render(
         title=_title(problem), problem=problem_view(problem), multi=multi, reference=reference,
         designs=_design_section(problem, results),
         table=table, runs=runs, failed=[r for r in runs if not r["feasible"]],
         location=location_view(problem, table, best) if best and not multi else None,
-        certification=statistics.certification(problem, results, _gradient_solvers(results, presets)),
+        certification=statistics.certification(problem, results, gradient), verdict=summary,
         best=solution_view(problem, best) if best else None,
         best_figures=_family_figures(problem, best) if best else [], figures=figures,
-        provenance=provenance_view(problem, results, presets))
+        provenance=provenance_view(problem, results, presets, recipe))
     return _write(out_dir, page)
 
 
@@ -165,9 +175,7 @@ def solution_view(problem: Problem, result: Result) -> dict[str, Any]:
     variables = []
     for v in problem.variables:
         value = result.x.get(v.name)
-        tol = BOUND_RTOL * (v.upper - v.lower)
-        at = None if value is None else ("lower" if value <= v.lower + tol else
-                                         "upper" if value >= v.upper - tol else None)
+        at = verdict.at_bound(v, value)
         variables.append({"name": v.name, "value": value, "unit": v.unit or _unit(params, v.name),
                           "lower": v.lower,
                           "upper": v.upper, "baseline": v.baseline, "at_bound": at})
@@ -216,8 +224,9 @@ def location_view(problem: Problem, table: Sequence[Mapping[str, Any]],
 
 
 def provenance_view(problem: Problem, results: Sequence[Result],
-                    presets: Mapping[str, SolverPreset]) -> dict[str, Any]:
-    """What makes the numbers traceable: versions, spec and preset hashes, seeds, date."""
+                    presets: Mapping[str, SolverPreset], recipe: Recipe | None = None) -> dict[str, Any]:
+    """What makes the numbers traceable: versions, spec and preset hashes, seeds, date; and under
+    ``reproduction`` (:func:`reproduction_view`) what reproduces them."""
     solvers = []
     for name in dict.fromkeys(r.solver for r in results):
         mine = [r for r in results if r.solver == name]
@@ -236,7 +245,24 @@ def provenance_view(problem: Problem, results: Sequence[Result],
         "spec_sha256": problem.spec_sha256,
         "foreign_specs": sorted(specs - {problem.spec_sha256}),
         "solvers": solvers,
+        "reproduction": reproduction_view(recipe),
     }
+
+
+def reproduction_view(recipe: Recipe | None) -> dict[str, Any]:
+    """The reproduction block: the command and where it ran, the spec and preset TOML texts, the data
+    files' sha256 and the library versions of the runs; without a recipe (a store written before one
+    was kept, or a page rendered from results alone), what is missing and this renderer's versions."""
+    if recipe is None:
+        return {"recorded": False, "environment": environments.environment(),
+                "missing": "the command, the spec's TOML text and its data files' hashes (the runs were "
+                           "stored by a workbench that did not record them, or rendered from results "
+                           "alone); the versions are those of this renderer, not of the runs"}
+    return {"recorded": True, "missing": None, "command": recipe.command, "cwd": recipe.cwd,
+            "spec_path": recipe.spec_path, "spec_toml": recipe.spec_toml,
+            "presets": [{"name": tomllib.loads(text).get("name", ""), "sha256": sha, "toml": text}
+                        for sha, text in recipe.presets.items()],
+            "data_files": [vars(f) for f in recipe.data_files], "environment": recipe.environment}
 
 
 # ------------------------------------------------------------------- helpers
@@ -298,7 +324,6 @@ def _drawn(plots: Sequence[LinePlot]) -> list[tuple[str, Markup]]:
 
 
 def _convergence_figure(problem: Problem, results: Sequence[Result],
-                        colors: Mapping[str, str] | None = None,
                         relative: bool = False) -> tuple[str, Markup]:
     """Best-so-far vs evaluations of runs with a history (median and band per solver).
 
@@ -316,7 +341,7 @@ def _convergence_figure(problem: Problem, results: Sequence[Result],
         what = "feasible-front hypervolume" if problem.n_obj > 1 else "best feasible value"
         caption = f"{'Median ' + what if many else what.capitalize()} vs model evaluations{band}"
         return caption, Markup(convergence_svg(histories, sense=_history_sense(problem),
-                                               ylabel=_history_label(problem), colors=colors))
+                                               ylabel=_history_label(problem)))
     gaps = {s: [statistics.gap_history(h, target) for h in hs] for s, hs in histories.items()}
     floor = format_number(statistics.RTOL / 100)
     caption = (f"{'Median relative' if many else 'Relative'} gap of the best feasible value to "
@@ -324,7 +349,7 @@ def _convergence_figure(problem: Problem, results: Sequence[Result],
                f"gaps below {floor} drawn at {floor}")
     return caption, Markup(convergence_svg(gaps, ylabel="relative gap to best known",
                                            target=statistics.RTOL,
-                                           target_label="success threshold", colors=colors))
+                                           target_label="success threshold"))
 
 
 def _gradient_solvers(results: Sequence[Result], presets: Mapping[str, SolverPreset]) -> set[str]:
@@ -339,15 +364,14 @@ def _gradient_solvers(results: Sequence[Result], presets: Mapping[str, SolverPre
             if (presets[n].algorithm in gradient if n in presets else n in short)}
 
 
-def _ecdf_figure(results: Sequence[Result], table: Sequence[Mapping[str, Any]],
-                 colors: Mapping[str, str]) -> tuple[str, Markup]:
+def _ecdf_figure(results: Sequence[Result], table: Sequence[Mapping[str, Any]]) -> tuple[str, Markup]:
     """Runtime ECDF of evaluations to target, one curve per solver."""
     xmax = max((r.n_evaluations for r in results), default=1)
     caption = ("Runs on target by model evaluations: per solver, the fraction of its runs whose "
                "best feasible value is within 10⁻⁴ (relative) of the best known value (empirical "
                "cumulative distribution of evaluations to target; failed runs count as never)")
     svg = ecdf_svg({t["solver"]: t["ecdf"] for t in table},
-                   n_runs={t["solver"]: t["n_runs"] for t in table}, xmax=xmax, colors=colors)
+                   n_runs={t["solver"]: t["n_runs"] for t in table}, xmax=xmax)
     return caption, Markup(svg)
 
 
@@ -366,8 +390,7 @@ def _history_label(problem: Problem) -> str:
     return f"{o.name} ({unit})" if unit else o.name
 
 
-def _pareto_figure(problem: Problem, results: Sequence[Result], reference: str | None,
-                   colors: Mapping[str, str] | None = None) -> tuple[str, Markup]:
+def _pareto_figure(problem: Problem, results: Sequence[Result], reference: str | None) -> tuple[str, Markup]:
     """Each solver's fronts (the best run by hypervolume bold) and the baseline design's objectives; with
     three or more objectives the pairwise projections of the first three."""
     fronts: dict[str, list[np.ndarray]] = {}
@@ -394,7 +417,7 @@ def _pareto_figure(problem: Problem, results: Sequence[Result], reference: str |
                     if problem.n_obj > 3 else "; the three pairwise projections of the three objectives")
     return caption, Markup(pareto_svg(fronts, xlabel=labels[0], ylabel=labels[1],
                                       zlabel=labels[2] if len(labels) > 2 else None, best=best,
-                                      reference=reference, colors=colors, baseline=baseline))
+                                      reference=reference, baseline=baseline))
 
 
 def _best_run(problem: Problem, results: Sequence[Result], runs: Sequence[dict[str, Any]],

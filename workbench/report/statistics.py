@@ -8,8 +8,15 @@ Single objective
     the first evaluation count in its history at which the best-so-far value is
     within ``rtol`` of the best known value; the *ECDF* of a solver is the
     fraction of its runs that reached the target by each evaluation count.
-    Each solver's final values are tested against those of the solver with
-    the best median (two-sided Wilcoxon rank-sum, :func:`rank_sum_p`). The
+    Each solver's final values are tested against those of the *reference*
+    solver (two-sided Wilcoxon rank-sum, :func:`rank_sum_p`) as relative gaps
+    to the best known value with gaps within ``rtol`` set to 0, so that no
+    difference inside the success tolerance is tested or picks the reference
+    (:func:`tolerance_gaps`); the reference has the best median gap, ties
+    within ``rtol`` going to the higher success rate, then the fewer
+    evaluations to target. Samples too small for any outcome to reach
+    ``p <= ALPHA`` (3 against 3: at best 0.1) get no test
+    (:func:`smallest_p`). The
     *location* of the optimum is the spread of each solver's final ``x``; the
     *certificate* of the best known value is the KKT residual of the best
     gradient run and its gap to the best metaheuristic run.
@@ -58,6 +65,7 @@ if TYPE_CHECKING:
 RTOL = 1e-4  # relative distance to the best known value that counts as success
 REFERENCE_SOLVER = "ipopt"  # the gradient ε-constraint sweep whose front is the HV reference
 REFERENCE_MARGIN = 1.1  # HV reference point, in ideal/nadir-normalised coordinates
+ALPHA = 0.05  # a rank-sum test is run only when some outcome of its sample sizes reaches this p
 
 
 # ------------------------------------------------------------ single objective
@@ -145,6 +153,33 @@ def rank_sum_p(values: Sequence[float], reference: Sequence[float]) -> float | N
     if not len(values) or not len(reference):
         return None
     return float(mannwhitneyu(values, reference, alternative="two-sided").pvalue)
+
+
+def smallest_p(n1: int, n2: int) -> float:
+    """The smallest two-sided rank-sum p-value samples of ``n1`` and ``n2`` can give.
+
+    Complete separation without ties, exact: ``2 / C(n1 + n2, n1)`` (capped at
+    1); 3 against 3 give at best 0.1, 4 against 4 0.029 (Mann & Whitney 1947,
+    "On a test of whether one of two random variables is stochastically larger
+    than the other").
+
+    Examples
+    --------
+    >>> smallest_p(3, 3), round(smallest_p(4, 4), 4)
+    (0.1, 0.0286)
+    """
+    from math import comb
+
+    return min(1.0, 2.0 / comb(n1 + n2, n1))
+
+
+def tolerance_gaps(values: Sequence[float], target: float, sign: float,
+                   rtol: float = RTOL) -> list[float]:
+    """Relative gaps ``sign (value - target) / |target|`` (``/ 1`` for a zero target), those ``<= rtol``
+    set to 0: values inside the success tolerance of the best known value count as equal."""
+    scale = abs(target) if target != 0 else 1.0
+    gaps = [sign * (v - target) / scale for v in values]
+    return [0.0 if g <= rtol else g for g in gaps]
 
 
 def gap_history(history: Sequence[Sequence[float]], target: float,
@@ -425,9 +460,15 @@ def comparison_table(problem: Problem, results: Sequence[Result], rtol: float = 
         ``median_evaluations_to_target`` (over successful runs), ``ecdf``
         (:func:`ecdf` of evaluations to target over all runs), ``x`` (variable
         to ``{"median", "iqr"}`` of the final ``x`` of feasible runs),
-        ``p_reference`` (the solver with the best median) and ``p_value``
-        (:func:`rank_sum_p` of the feasible final values against
-        ``p_reference``'s; None for that solver itself). Several
+        ``p_reference`` (the reference solver: the best median of
+        :func:`tolerance_gaps`, ties within ``rtol`` to the higher success
+        rate, then the fewer median evaluations to target), ``p_value``
+        (:func:`rank_sum_p` of the feasible runs' :func:`tolerance_gaps`
+        against ``p_reference``'s) and ``p_status``: ``"reference"``,
+        ``"tested"`` (``p_value`` set), ``"tied"`` (its median gap within
+        ``rtol`` of the reference's), ``"too few runs"`` (:func:`smallest_p`
+        of the two sample sizes above ``ALPHA``) or ``"no feasible run"``;
+        ``p_value`` is None unless ``"tested"``. Several
         objective rows add ``hv_best``, ``hv_median``, ``hv_iqr``, ``hv_worst``
         and ``hv_gap_median`` (over runs with a front), ``hv_gap_best``, ``igd_median``, ``igd_best``
         and ``gd_median``.
@@ -463,21 +504,39 @@ def comparison_table(problem: Problem, results: Sequence[Result], rtol: float = 
                             for v in problem.variable_names})
         table.append(entry)
     if problem.n_obj == 1:
-        _add_rank_sum(problem, rows, table)
+        _add_rank_sum(problem, rows, table, rtol)
     return table
 
 
-def _add_rank_sum(problem: Problem, rows: Sequence[dict[str, Any]], table: list[dict[str, Any]]) -> None:
-    """Each row's ``p_value`` against the solver with the best median (``None`` for that one)."""
-    ranked = [t for t in table if t["median"] is not None]
-    if not ranked:
+def _add_rank_sum(problem: Problem, rows: Sequence[dict[str, Any]], table: list[dict[str, Any]],
+                  rtol: float) -> None:
+    """Each row's ``p_reference``, ``p_value`` and ``p_status`` (see :func:`comparison_table`)."""
+    values = [r["objective"] for r in rows if r["feasible"]]
+    if not values:
         for t in table:
-            t.update(p_value=None, p_reference=None)
+            t.update(p_value=None, p_reference=None, p_status="no feasible run")
         return
     sign = problem.objectives[0].sign
-    ref = min(ranked, key=lambda t: sign * t["median"])["solver"]
-    finals = {t["solver"]: [r["objective"] for r in rows if r["solver"] == t["solver"] and r["feasible"]]
-              for t in table}
+    target = min(values, key=lambda v: sign * v)
+    gaps = {t["solver"]: tolerance_gaps([r["objective"] for r in rows
+                                         if r["solver"] == t["solver"] and r["feasible"]],
+                                        target, sign, rtol) for t in table}
+    median = {s: float(np.median(g)) for s, g in gaps.items() if g}
+    lowest = min(median.values())
+    tied = [t for t in table if t["solver"] in median and median[t["solver"]] - lowest <= rtol]
+    ref = min(tied, key=lambda t: (-t["success_rate"], t["median_evaluations_to_target"] is None,
+                                   t["median_evaluations_to_target"] or 0.0))["solver"]
     for t in table:
-        t.update(p_value=None if t["solver"] == ref else rank_sum_p(finals[t["solver"]], finals[ref]),
-                 p_reference=ref)
+        s = t["solver"]
+        p, status = None, "tested"
+        if s == ref:
+            status = "reference"
+        elif s not in median:
+            status = "no feasible run"
+        elif abs(median[s] - median[ref]) <= rtol:
+            status = "tied"
+        elif smallest_p(len(gaps[s]), len(gaps[ref])) > ALPHA:
+            status = "too few runs"
+        else:
+            p = rank_sum_p(gaps[s], gaps[ref])
+        t.update(p_value=p, p_reference=ref, p_status=status)

@@ -1,0 +1,167 @@
+"""The verdict at the top of a comparison, against values worked out by hand from the fabricated runs."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests.report.conftest import OPTIMAL_VALUE, OPTIMUM, PRESETS, bowl_problem
+from workbench.problems.base import Constraint, Family, Objective, Output, Parameter, Problem, Variable
+from workbench.report import render_comparison, statistics
+from workbench.report.verdict import Verdict, verdict
+from workbench.solvers.base import SolverPreset, make_result
+
+IPOPT = SolverPreset(name="ipopt", algorithm="casadi.ipopt", budget=500, options={})
+BASELINE_VALUE = (2.0 - 1) ** 2 + (0.2 - 2) ** 2 + 0.5  # the bowl at its baseline (2, 0.2): 4.74
+
+
+def judge(problem: Problem, results, gradient=("slsqp", "ipopt")) -> Verdict:
+    """The verdict as render_comparison builds it (the best run by its own rule)."""
+    from workbench.report.render import _baseline_outputs, _best_run
+
+    runs = statistics.run_table(problem, results)
+    table = statistics.comparison_table(problem, results)
+    best = _best_run(problem, results, runs, "ipopt")
+    return verdict(problem, results, best, table=table, runs=runs, gradient=set(gradient),
+                   baseline=_baseline_outputs(problem))
+
+
+def kinds(v: Verdict) -> list[str]:
+    return [w.kind for w in v.warnings]
+
+
+def bowl_run(problem: Problem, solver: SolverPreset, seed: int, x, evals: int, status="optimal",
+             certificate=None):
+    value = float(problem.evaluate(np.asarray(x, dtype=float)[None]).F[0, 0])
+    return make_result(problem, solver, seed, x=np.asarray(x, dtype=float), status=status,
+                       n_evaluations=evals, history=[[evals, value]],
+                       certificate=certificate if certificate is not None else {"kkt_residual": 1e-10})
+
+
+def test_verdict_names_the_certified_best_with_ratios_by_hand(single_problem, single_results):
+    v = judge(single_problem, single_results)
+    assert (v.best.solver, v.best.seed, v.best.certificate) == ("slsqp", 0, "KKT-certified")
+    assert v.best.value == pytest.approx(OPTIMAL_VALUE, rel=1e-12)  # the exact projection, rounding only
+    slsqp, ga = v.solvers
+    # slsqp: both runs reach 0.625 at evaluation 24, wall times 0.02 and 0.03 s
+    assert (slsqp.success_rate, slsqp.evaluations, slsqp.evaluations_ratio) == (1.0, 24.0, 1.0)
+    assert slsqp.time_s == pytest.approx(0.025) and slsqp.time_ratio == pytest.approx(1.0)
+    # ga: only seed 0 sits on the optimum (seeds 1, 2 are 0.02 and 0.04 off in b, f 1.7 % and 6 %
+    # worse), one of four runs; it gets there at its last history entry, in 0.8 s
+    (ga0,) = [r for r in single_results if r.solver == "ga" and r.seed == 0]
+    assert ga.success_rate == 0.25
+    assert ga.evaluations_ratio == pytest.approx(ga0.history[-1][0] / 24)
+    assert ga.time_ratio == pytest.approx(0.8 / 0.025)
+    # the optimum against the baseline (2, 0.2)
+    a, b = v.variables
+    assert (a.value, b.value) == pytest.approx(tuple(OPTIMUM))
+    assert a.change_pct == pytest.approx(100 * (0.75 - 2.0) / 2.0)
+    assert b.change_pct == pytest.approx(100 * (1.75 - 0.2) / 0.2)
+    assert v.objective.change_pct == pytest.approx(100 * (OPTIMAL_VALUE - BASELINE_VALUE) / BASELINE_VALUE)
+    assert v.active == ["total"] and not v.warnings  # a unique interior optimum on the plane
+
+
+def test_acceptable_level_exit_is_not_called_certified(single_problem):
+    p = single_problem
+    acceptable = {"kkt_residual": 2e-9, "ipopt": {"return_status": "Solved_To_Acceptable_Level"}}
+    results = [bowl_run(p, IPOPT, 0, OPTIMUM, 30, certificate=acceptable),
+               bowl_run(p, PRESETS["ga"], 0, OPTIMUM + [1e-3, -1e-3], 2000, status="budget")]
+    v = judge(p, results)
+    assert v.best.solver == "ipopt" and v.best.certificate == "acceptable-level exit"
+    assert kinds(v) == ["acceptable-exit"] and "ipopt seed 0" in v.warnings[0].text
+
+
+def test_metaheuristic_only_and_an_optimal_run_far_from_the_best(single_problem):
+    p = single_problem
+    # an SLSQP run stuck at the baseline reports "optimal" at f = 4.74, 7.6 x the best 0.625
+    results = [bowl_run(p, PRESETS["ga"], 0, OPTIMUM, 2000, status="budget", certificate={}),
+               bowl_run(p, PRESETS["slsqp"], 0, [2.0, 0.2], 10)]
+    v = judge(p, results)
+    assert v.best.solver == "ga" and v.best.certificate == "metaheuristic only"
+    assert kinds(v) == ["optimal-far"] and "slsqp seed 0" in v.warnings[0].text
+
+
+def test_a_value_at_a_bound_is_flagged():
+    # b <= 1.5 cuts the bowl: the optimum of (a-1)^2 + (b-2)^2 with a + b <= 2.5 moves to (1, 1.5)
+    p = bowl_problem(1)
+    p = Problem(p.name, p.family, p.parameters,
+                [p.variables[0], Variable("b", 0.0, 1.5, "m", "second coordinate", baseline=0.2)],
+                p.objectives, p.constraints, title=p.title, spec_sha256=p.spec_sha256)
+    v = judge(p, [bowl_run(p, PRESETS["slsqp"], 0, [1.0, 1.5], 20)])
+    assert v.best.value == pytest.approx(0.75)  # 0 + 0.25 + 0.5
+    assert [x.at_bound for x in v.variables] == [None, "upper"]
+    assert kinds(v) == ["at-bound"] and "b at its upper bound" in v.warnings[0].text
+    assert v.active == ["total", "b at its upper bound (1.5)"]
+
+
+def test_a_non_unique_optimum_is_flagged(single_problem):
+    # (0.5, 2) and (1, 1.5) are both 0.5 from (1, 2) on the plane a + b = 2.5: f = 0.75 at both.
+    # (On this bowl they are not optima; the verdict only reads that runs tie at different x.)
+    p = single_problem
+    results = [bowl_run(p, PRESETS["slsqp"], 0, [0.5, 2.0], 20),
+               bowl_run(p, PRESETS["slsqp"], 1, [1.0, 1.5], 20)]
+    v = judge(p, results)
+    assert kinds(v) == ["non-unique"]
+    # a spreads 0.5 of a range of 3 (17 %, beyond the 5 % threshold), b likewise
+    assert "a from 0.5 to 1 m" in v.warnings[0].text and "b from 1.5 to 2 m" in v.warnings[0].text
+
+
+class Spring(Family):
+    """A body on a spring: static deflection m g / k, a stiffer spring costs more."""
+
+    name = "spring"
+    description = "spring under a body"
+    parameters = (Parameter("k", 1e4, "N/m", "spring rate"), Parameter("mass", 400.0, "kg", "body mass"))
+    outputs = (Output("cost", "1", "k / 1 N/m"), Output("static_deflection", "m", "m g / k"))
+
+    def model(self, values):
+        return {"cost": values["k"] / 1.0, "static_deflection": values["mass"] * 9.81 / values["k"]}
+
+
+def spring_problem(bounded: bool) -> Problem:
+    constraints = [Constraint("static_deflection", upper=10.0, unit="m")] if bounded else []
+    return Problem("spring", Spring(), {"k": 1e4, "mass": 400.0}, [Variable("k", 1e3, 1e5, "N/m")],
+                   [Objective("cost", "min")], constraints, spec_sha256="cd" * 32)
+
+
+def test_an_unbounded_static_deflection_above_half_a_metre_is_flagged():
+    p = spring_problem(bounded=False)
+    v = judge(p, [bowl_run(p, PRESETS["slsqp"], 0, [1e3], 10)])
+    assert "engineering-limit" in kinds(v)
+    assert "static_deflection = 3.924 m exceeds 0.5 m" in v.warnings[-1].text  # 400 * 9.81 / 1000
+    # the same design under a spec that bounds the deflection itself: the spec's limit judges it
+    p = spring_problem(bounded=True)
+    assert "engineering-limit" not in kinds(judge(p, [bowl_run(p, PRESETS["slsqp"], 0, [1e3], 10)]))
+
+
+def test_multi_objective_verdict_lists_front_sizes(multi_problem, multi_results):
+    runs = statistics.run_table(multi_problem, multi_results, reference_solver="eps-ipopt")
+    table = statistics.comparison_table(multi_problem, multi_results, reference_solver="eps-ipopt")
+    v = verdict(multi_problem, multi_results, multi_results[0], table=table, runs=runs,
+                gradient={"eps-ipopt"}, baseline={}, reference="eps-ipopt")
+    assert v.multi and v.best.solver == "eps-ipopt" and v.best.certificate == "KKT-certified"
+    ref, nsga2 = v.fronts
+    assert (ref.solver, ref.front_size, nsga2.front_size) == ("eps-ipopt", 21, 25)  # points as built
+    assert ref.hv_gap >= 0 and ref.igd == 0  # the sweep's own front: below the curve, on its points
+
+
+def test_verdict_is_the_first_section_and_names_the_best(single_problem, single_results, presets,
+                                                         check_page, tmp_path: Path):
+    path = render_comparison(single_problem, single_results, tmp_path / "verdict", presets)
+    html = path.read_text()
+    assert re.findall(r"<h2>([^<]*)</h2>", html)[0] == "Verdict"
+    text = check_page(path)["text"]
+    verdict_text = text[text.index("Verdict"):text.index("Problem\n")]
+    for expected in ("Best distance: 0.625", "slsqp", "KKT-certified", "-86.8 % from the baseline 4.74",
+                     "25 % of 4", "Active: total"):
+        assert expected in verdict_text, expected
+
+
+def test_too_few_runs_read_in_the_page(single_problem, single_results, presets, tmp_path: Path):
+    # slsqp has 2 runs and ga 3 feasible: 2 / C(5, 2) = 0.2 at best, so no p-value is shown
+    html = render_comparison(single_problem, single_results, tmp_path / "few", presets).read_text()
+    assert "too few runs for a test" in html
+
