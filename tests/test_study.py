@@ -7,6 +7,7 @@ import os
 import signal
 import sqlite3
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -152,3 +153,12 @@ def test_demo_runs_every_study_through_one_executor(tmp_path):
         assert {r.spec_sha256 for r in results} == {load_spec(folder / f"{name}.toml").sha256}
         assert (out / "index.html").exists()
     assert not (tmp_path / "reports" / "no_study").exists()
+
+
+def test_a_worker_whose_driver_is_already_gone_exits():
+    """A worker still importing when its driver is killed has a new parent by the time it initialises;
+    it must compare with the driver's pid it was given, not adopt the new parent as its driver."""
+    code = ("import time; from workbench.study import _worker_init; _worker_init(driver=-1); "
+            "time.sleep(30)")  # -1 is never a parent: the driver is 'gone' from the start
+    proc = subprocess.run([sys.executable, "-c", code], cwd=REPO, timeout=60, capture_output=True)
+    assert proc.returncode == 1  # os._exit(1) from the watch thread within 0.5 s, not after 30 s

@@ -162,7 +162,8 @@ class ProcessExecutor:
 
 def _worker() -> ProcessPoolExecutor:
     """One spawned worker process."""
-    return ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=_worker_init)
+    return ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"), initializer=_worker_init,
+                               initargs=(os.getpid(),))
 
 
 @contextmanager
@@ -180,15 +181,17 @@ def _sigint_held() -> Iterator[None]:
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
-def _worker_init() -> None:
-    """One BLAS thread; leave Ctrl-C to the driver, and exit when the driver is gone (``kill -9``).
+def _worker_init(driver: int) -> None:
+    """One BLAS thread; leave Ctrl-C to the driver, and exit when the driver (process ``driver``) is gone
+    (``kill -9``).
 
     The driver stops the study on Ctrl-C and says how to resume it. A worker
-    whose driver was killed would otherwise wait on its task queue for ever.
+    whose driver was killed would otherwise wait on its task queue for ever. The
+    driver's pid comes from the driver: a worker still importing when the driver
+    was killed would read its new parent (the reaper) as the driver and never leave.
     """
     threadpool_limits(1)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    driver = os.getppid()
 
     def watch() -> None:
         while os.getppid() == driver:
