@@ -12,13 +12,12 @@ import pytest
 from pymoo.algorithms.moo.nsga3 import NSGA3
 from pymoo.operators.crossover.sbx import SBX
 from pymoo.operators.mutation.pm import PM
-from pymoo.optimize import minimize
 
+from tests.solvers.pymoo_checks import evaluated_batches, one_round
 from workbench.models import backend as bk
 from workbench.problems.base import Family, Objective, Output, Parameter, Problem, Variable
 from workbench.solvers import SolverPreset, solve
-from workbench.solvers.history import Recorder
-from workbench.solvers.pymoo_solvers import ArrayNSGA3, BudgetTermination, PymooProblem, reference_directions
+from workbench.solvers.pymoo_solvers import ArrayNSGA3, reference_directions
 
 N_VAR = 7  # DTLZ2 with three objectives and k = 5 distance variables (Deb et al. 2005 use k = 10)
 
@@ -65,20 +64,6 @@ def test_reference_directions_are_the_largest_das_dennis_set_that_fits(pop_size,
     np.testing.assert_allclose(dirs * partitions, np.round(dirs * partitions), atol=1e-9)
 
 
-def _evaluated(problem: Problem, algorithm: Any, seed: int, budget: int = 600) -> list[np.ndarray]:
-    """Every batch of points ``algorithm`` evaluates on ``problem`` within ``budget``."""
-    recorder, batches = Recorder(problem), []
-
-    class Logged(PymooProblem):
-        def _evaluate(self, X, out, *args, **kwargs):
-            batches.append(X.copy())
-            super()._evaluate(X, out, *args, **kwargs)
-
-    minimize(Logged(problem, recorder), algorithm, BudgetTermination(budget, recorder), seed=seed,
-             copy_termination=False)
-    return batches
-
-
 def test_the_array_algorithm_evaluates_the_points_stock_pymoo_nsga3_does(dtlz2):
     """Stock ``NSGA3`` with one mating round (duplicates dropped, not refilled: see the module docstring of
     ``pymoo_solvers``) and ours: the same operators and random numbers in the same order, so the same points,
@@ -89,10 +74,8 @@ def test_the_array_algorithm_evaluates_the_points_stock_pymoo_nsga3_does(dtlz2):
         return {"crossover": SBX(prob=1.0, eta=30.0), "mutation": PM(eta=20.0)}
 
     for seed in (0, 1):
-        stock = NSGA3(dirs, pop_size=24, **variation())
-        stock.mating.n_max_iterations = 1
-        expected = _evaluated(dtlz2, stock, seed)
-        got = _evaluated(dtlz2, ArrayNSGA3(24, dirs, **variation()), seed)
+        expected = evaluated_batches(dtlz2, one_round(NSGA3(dirs, pop_size=24, **variation())), seed, 600)
+        got = evaluated_batches(dtlz2, ArrayNSGA3(24, dirs, **variation()), seed, 600)
         assert len(got) == len(expected) > 5
         for a, b in zip(expected, got, strict=True):
             np.testing.assert_array_equal(b, a)

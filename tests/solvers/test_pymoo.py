@@ -11,19 +11,16 @@ from pymoo.algorithms.soo.nonconvex.ga import GA
 from pymoo.algorithms.soo.nonconvex.pso import PSO
 from pymoo.operators.crossover.sbx import SBX
 from pymoo.operators.mutation.pm import PM
-from pymoo.optimize import minimize
 
+from tests.solvers.pymoo_checks import evaluated_batches, one_round
 from workbench.problems.base import Constraint, Objective, Problem
 from workbench.solvers import SolverPreset, solve
-from workbench.solvers.history import Recorder
 from workbench.solvers.pymoo_solvers import (
     DE_VARIANTS,
     ArrayDE,
     ArrayGA,
     ArrayNSGA2,
     ArrayPSO,
-    BudgetTermination,
-    PymooProblem,
 )
 
 METAHEURISTICS = ["pymoo.ga", "pymoo.de", "pymoo.pso", "workbench.ica", "workbench.gapso"]
@@ -117,33 +114,13 @@ def test_nsga2_history_is_the_normalised_hypervolume_of_its_front(biobjective, h
 
 
 # ------------------------------------------------------------------ our arrays vs stock pymoo
-def _evaluated(problem: Problem, algorithm, seed: int, budget: int = 400) -> list[np.ndarray]:
-    """Every batch of points ``algorithm`` evaluates on ``problem`` within ``budget``."""
-    recorder, batches = Recorder(problem), []
-
-    class Logged(PymooProblem):
-        def _evaluate(self, X, out, *args, **kwargs):
-            batches.append(X.copy())
-            super()._evaluate(X, out, *args, **kwargs)
-
-    minimize(Logged(problem, recorder), algorithm, BudgetTermination(budget, recorder), seed=seed,
-             copy_termination=False)
-    return batches
-
-
-def _one_round(algorithm):
-    """A stock pymoo GA / NSGA-II whose mating loop runs once (duplicates dropped, not refilled)."""
-    algorithm.mating.n_max_iterations = 1
-    return algorithm
-
-
 def _variation():
     return {"crossover": SBX(prob=0.9, eta=15.0), "mutation": PM(eta=20.0)}
 
 
 PAIRS = {  # name -> (stock pymoo algorithm, ours), both with pop_size 20
-    "ga": (lambda: _one_round(GA(pop_size=20, **_variation())), lambda: ArrayGA(20, **_variation())),
-    "nsga2": (lambda: _one_round(NSGA2(pop_size=20, **_variation())),
+    "ga": (lambda: one_round(GA(pop_size=20, **_variation())), lambda: ArrayGA(20, **_variation())),
+    "nsga2": (lambda: one_round(NSGA2(pop_size=20, **_variation())),
               lambda: ArrayNSGA2(20, **_variation())),
     **{v: (lambda v=v: DE(pop_size=20, variant=v, CR=0.9, F=0.8), lambda v=v: ArrayDE(20, v, 0.9, 0.8))
        for v in DE_VARIANTS},
@@ -163,7 +140,8 @@ def test_our_array_algorithms_evaluate_the_points_stock_pymoo_does(request, name
     problem = request.getfixturevalue(problem_name)
     stock, ours = PAIRS[name]
     for seed in (0, 1):
-        expected, got = _evaluated(problem, stock(), seed), _evaluated(problem, ours(), seed)
+        expected, got = (evaluated_batches(problem, stock(), seed, 400),
+                         evaluated_batches(problem, ours(), seed, 400))
         assert len(got) == len(expected) > 5
         for a, b in zip(expected, got):
             np.testing.assert_array_equal(b, a)
