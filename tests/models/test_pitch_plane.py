@@ -8,7 +8,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from tests.models.linear_checks import quadratic_hessian, response
+from tests.models.linear_checks import quadratic_hessian, response, second_order_response
 from workbench.models import lyapunov, ride
 from workbench.models import pitch_plane as pp
 from workbench.models import quarter_car as qc
@@ -105,13 +105,11 @@ def test_state_space_is_the_second_order_form_with_every_output():
                         [ktf, 0.0, -1.0, 0.0], [0.0, ktr, 0.0, -1.0]])
     for f in FREQS_HZ:
         s = 2j * np.pi * f
-        q = np.linalg.solve(K + s**2 * M + s * Cd, forcing)  # per unit road elevation / force
-        q[:, :2] /= s  # road *velocity* is the state-space input: y_b = v / s
-        yb = np.diag([1.0, 1.0]) / s
+        q, yb = second_order_response(M, Cd, K, forcing, s, n_road=2)
         z, th, yf, yr = q
         travel_f, travel_r = z - a * th - yf, z + b * th - yr
         expected = np.array([s**2 * z, s**2 * th, s**2 * (z - seat * th), travel_f, travel_r,
-                             ktf * (np.r_[yb[0], 0.0, 0.0] - yf), ktr * (np.r_[yb[1], 0.0, 0.0] - yr),
+                             ktf * (yb[0] - yf), ktr * (yb[1] - yr),
                              s * travel_f, s * travel_r])
         # two LAPACK solves, cond(sI - A) <= ~1e5 at these frequencies: κ·eps ≈ 2e-11; measured 7e-15
         np.testing.assert_allclose(response(*sys, s), expected, rtol=1e-9,

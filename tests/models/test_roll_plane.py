@@ -9,7 +9,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from tests.models.linear_checks import quadratic_hessian, response
+from tests.models.linear_checks import quadratic_hessian, response, second_order_response
 from workbench.models import lyapunov, ride
 from workbench.models import quarter_car as qc
 from workbench.models import roll_plane as rp
@@ -114,13 +114,11 @@ def test_state_space_is_the_second_order_form_with_every_output():
                         [ktL, 0.0, -1.0, 0.0], [0.0, ktR, 0.0, -1.0]])
     for f in FREQS_HZ:
         s = 2j * np.pi * f
-        q = np.linalg.solve(K + s**2 * M + s * Cd, forcing)
-        q[:, :2] /= s  # the state-space input is road velocity: y_b = v / s
-        yb = np.diag([1.0, 1.0]) / s
+        q, yb = second_order_response(M, Cd, K, forcing, s, n_road=2)
         z, phi, wL, wR = q
         left, right = z + lL * phi - wL, z - lR * phi - wR
         expected = np.array([s**2 * z, s**2 * phi, s**2 * (z + seat * phi), left, right,
-                             ktL * (np.r_[yb[0], 0.0, 0.0] - wL), ktR * (np.r_[yb[1], 0.0, 0.0] - wR),
+                             ktL * (yb[0] - wL), ktR * (yb[1] - wR),
                              s * left, s * right])
         # two LAPACK solves, cond(sI - A) <= ~1e5: κ·eps ≈ 2e-11; measured 3e-14
         np.testing.assert_allclose(response(*sys, s), expected, rtol=1e-9,
