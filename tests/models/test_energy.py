@@ -126,8 +126,11 @@ def test_speed_sweep_is_linear_in_speed_and_broadcasts_over_a_population(populat
 
 def test_book_car_at_60_m_per_s_by_hand():
     r = energy.power_speed_sweep(**BOOK_CAR, road_class="B", speeds=60.0)
-    # π² · 64e-6 · 0.01 · 60 · 2e5 = 75.80 W (the book's Fig. 4.10 prints 67.5 W for its car)
-    assert float(r["mean_power"]) == pytest.approx(75.7986, abs=5e-4)
+    # π² G_d(n0) n0² V kt with class B's G_d = 64e-6 m³: 75.80 W, the figure docs/models.md quotes (the
+    # book's Fig. 4.10 prints 67.5 W for its car); a Lyapunov solve against the closed form, as above
+    closed_form = np.pi**2 * 64e-6 * 0.1**2 * 60.0 * BOOK_CAR["kt"]
+    assert float(r["mean_power"]) == pytest.approx(closed_form, rel=1e-10)
+    assert round(closed_form, 2) == 75.80
 
 
 def test_damper_variance_casadi_matches_numpy_values_and_gradient():
