@@ -320,12 +320,6 @@ def perturbed(car: HalfCar, delta_mass: float, delta_inertia: float, spread_mass
                    iy=car.iy * (1 + spread_inertia * delta_inertia))
 
 
-def inertia_vertices(car: HalfCar, spread_mass: float = 0.2,
-                     spread_inertia: float = 0.2) -> Sequence[HalfCar]:
-    """The four corners of the mass–inertia box."""
-    return tuple(perturbed(car, a, b, spread_mass, spread_inertia) for a in (-1.0, 1.0) for b in (-1.0, 1.0))
-
-
 #: Outputs of :func:`road_plant` (physical units): the performance signals and the seat acceleration.
 ROAD_OUTPUTS = STOCHASTIC_OUTPUTS
 
