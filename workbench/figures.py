@@ -142,7 +142,7 @@ class DesignSection:
     intro: str
     columns: tuple[Column, ...]
     rows: tuple[DesignRow, ...]
-    figures: tuple[LinePlot, ...] = ()
+    figures: tuple[Figure, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "columns", tuple(self.columns))
@@ -160,6 +160,33 @@ def curves_of(x: ArrayLike, ys: Mapping[str, ArrayLike], style: CurveStyle = "li
     """Curves sharing one abscissa: label to ``Curve(x, y, style)`` for each ``y`` of ``ys``."""
     return {label: Curve(x, y, style) for label, y in ys.items()}
 
+
+
+@dataclass(frozen=True, eq=False)
+class MatrixTable:
+    """A small table of numbers a family shows among its figures (a correlation matrix, per-iteration
+    bounds): ``values[i][j]`` under ``column_labels[j]`` in the row ``row_labels[i]`` (None: blank),
+    with the caption the report prints under it and the unit of every value (``""``: none)."""
+
+    caption: str
+    row_labels: tuple[str, ...]
+    column_labels: tuple[str, ...]
+    values: tuple[tuple[float | None, ...], ...]
+    unit: str = ""
+
+    def __post_init__(self) -> None:
+        rows = tuple(tuple(None if v is None else float(v) for v in row) for row in self.values)
+        object.__setattr__(self, "row_labels", tuple(self.row_labels))
+        object.__setattr__(self, "column_labels", tuple(self.column_labels))
+        object.__setattr__(self, "values", rows)
+        if len(rows) != len(self.row_labels) or any(len(r) != len(self.column_labels) for r in rows):
+            raise ValueError(f"a table of {len(self.row_labels)} rows and {len(self.column_labels)} columns "
+                             f"got values of shape {[len(r) for r in rows]}")
+
+
+Figure = LinePlot | MatrixTable
+"""Anything a family returns to be shown among its figures; ``workbench.report.plots.figure_markup``
+draws each kind."""
 
 
 PALETTE = ("#332288", "#88CCEE", "#44AA99", "#117733", "#999933", "#DDCC77", "#CC6677", "#882255", "#AA4499")

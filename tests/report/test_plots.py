@@ -257,3 +257,14 @@ def test_a_solver_never_on_target_stays_in_the_legend(monkeypatch):
     assert _legend_texts(fig) == ["ipopt (3 runs)", "ga (3 runs, none on target)"]
     fig = _drawn_figure(monkeypatch, lambda: convergence_svg({"ipopt": [[[4, 1.0]]], "ga": [[[1, None]]]}))
     assert "ga (no feasible point)" in _legend_texts(fig)
+
+
+def test_a_matrix_table_is_drawn_as_an_html_table_with_every_value_and_blanks():
+    from workbench.figures import MatrixTable
+    from workbench.report.plots import figure_markup
+
+    table = MatrixTable("Correlation", ("x", "y"), ("x", "y"), ((1.0, -0.25), (None, 1.0)))
+    html = figure_markup(table)
+    assert html.count("<tr>") == 3 and "-0.25" in html and "—" in html
+    with pytest.raises(ValueError, match="2 rows and 2 columns"):
+        MatrixTable("bad", ("x", "y"), ("x", "y"), ((1.0,), (0.0, 1.0)))

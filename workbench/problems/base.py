@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 import numpy as np
 
-from workbench.figures import DesignSection, LinePlot
+from workbench.figures import DesignSection, Figure
 
 if TYPE_CHECKING:  # python-control is imported when a design is set up, not when the CLI starts
     import control
@@ -289,9 +289,9 @@ class Family:
         """
         return np.zeros(n), [None] * n
 
-    def figures(self, problem: Problem, x_best: Mapping[str, float]) -> list[LinePlot]:
+    def figures(self, problem: Problem, x_best: Mapping[str, float]) -> list[Figure]:
         """Family-specific report figures at the design ``x_best``, as data
-        (:class:`workbench.figures.LinePlot`): the report draws them."""
+        (:data:`workbench.figures.Figure`: plots, tables): the report draws them."""
         return []
 
     def validate(self, parameters: Mapping[str, Any], variables: Sequence[str]) -> None:

@@ -29,12 +29,14 @@ from functools import lru_cache
 
 import matplotlib
 import numpy as np
+from markupsafe import escape
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_svg import FigureCanvasSVG
 from matplotlib.figure import Figure
 from matplotlib.ticker import Formatter
 
-from workbench.figures import LinePlot, SeriesStyle, series_styles
+from workbench.figures import Figure as FigureData
+from workbench.figures import LinePlot, MatrixTable, SeriesStyle, series_styles
 from workbench.report.formatting import _SUPERSCRIPT, format_number
 from workbench.report.statistics import RTOL, best_so_far
 
@@ -208,6 +210,28 @@ def line_plot_svg(plot: LinePlot) -> str:
     ax.set_ylabel(plot.ylabel)
     _legend_or_note(ax, "nothing to draw")
     return _to_svg(fig)
+
+
+def matrix_table_html(table: MatrixTable) -> str:
+    """A :class:`~workbench.figures.MatrixTable` as an HTML ``<table>`` in a scroll container (its
+    caption is the page's)."""
+    unit = f" ({escape(table.unit)})" if table.unit else ""
+    head = "".join(f'<th class="num">{escape(c)}{unit}</th>' for c in table.column_labels)
+    body = "".join(
+        f"<tr><th>{escape(label)}</th>"
+        + "".join(f'<td class="num">{"—" if v is None else escape(format_number(v))}</td>' for v in row)
+        + "</tr>" for label, row in zip(table.row_labels, table.values))
+    return (f'<div class="scroll"><table class="matrix"><thead><tr><th></th>{head}</tr></thead>'
+            f"<tbody>{body}</tbody></table></div>")
+
+
+_DRAW = {LinePlot: line_plot_svg, MatrixTable: matrix_table_html}
+
+
+def figure_markup(figure: FigureData) -> str:
+    """Draw any :data:`~workbench.figures.Figure` kind: the ``<svg>`` of a plot, the ``<table>`` of a
+    table (its caption is the page's)."""
+    return _DRAW[type(figure)](figure)
 
 
 def step_curve(history: Sequence[Sequence[float]], grid: np.ndarray, sense: str) -> np.ndarray:

@@ -22,12 +22,12 @@ import numpy as np
 from markupsafe import Markup
 
 from workbench import __version__
-from workbench.figures import LinePlot
+from workbench.figures import Figure
 from workbench.problems.base import Problem
 from workbench.report import provenance as environments
 from workbench.report import statistics, verdict
 from workbench.report.formatting import format_number, format_unit
-from workbench.report.plots import convergence_svg, ecdf_svg, line_plot_svg, pareto_svg
+from workbench.report.plots import convergence_svg, ecdf_svg, figure_markup, pareto_svg
 from workbench.result import Result
 
 if TYPE_CHECKING:
@@ -318,9 +318,9 @@ def _family_figures(problem: Problem, result: Result) -> list[tuple[str, Markup]
     return _drawn(problem.family.figures(problem, result.x))
 
 
-def _drawn(plots: Sequence[LinePlot]) -> list[tuple[str, Markup]]:
-    """(caption, inline SVG) of each plot, as the templates' ``figures`` macro takes them."""
-    return [(plot.caption, Markup(line_plot_svg(plot))) for plot in plots]
+def _drawn(figures: Sequence[Figure]) -> list[tuple[str, Markup]]:
+    """(caption, inline SVG or table) of each figure, as the templates' ``figures`` macro takes them."""
+    return [(f.caption, Markup(figure_markup(f))) for f in figures]
 
 
 def _convergence_figure(problem: Problem, results: Sequence[Result],
