@@ -114,12 +114,14 @@ class LinePlot:
 
 @dataclass(frozen=True)
 class Column:
-    """A column of a :class:`DesignSection` table: the key of its value in each row, its heading
-    and the unit of its values (pint spelling, ``""`` for none)."""
+    """A metric of a :class:`DesignSection` table: the key of its value in each row, its heading,
+    the unit of its values (pint spelling, ``""`` for none) and the criterion a design passes when
+    its value is below ``below`` (``μ_RP peak < 1``; None: no criterion of the family's own)."""
 
     key: str
     heading: str
     unit: str = ""
+    below: float | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -137,12 +139,14 @@ class DesignRow:
 @dataclass(frozen=True, eq=False)
 class DesignSection:
     """A report section putting a family's designs side by side: an introduction, a table
-    (one :class:`DesignRow` per design, one :class:`Column` per metric) and figures."""
+    (one :class:`DesignRow` per design, one :class:`Column` per metric), figures, and the
+    section's heading (an estimator's section is not a comparison of designs)."""
 
     intro: str
     columns: tuple[Column, ...]
     rows: tuple[DesignRow, ...]
     figures: tuple[Figure, ...] = ()
+    title: str = "Designs compared"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "columns", tuple(self.columns))
