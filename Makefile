@@ -9,7 +9,7 @@ SHELL  := bash
 .SHELLFLAGS := -o pipefail -c
 export PYTHONHASHSEED := 0
 
-.PHONY: demo test test-slow bench lint browser clean
+.PHONY: demo test test-slow bench lint browser clean screenshots
 
 $(STAMP): requirements.lock pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -39,6 +39,10 @@ bench: $(STAMP)
 	    echo "== $$b skipped (~10 min): run it with 'make bench BENCH_DEMO=1' or '$(BIN)/python $$b'"; \
 	    continue; fi; \
 	  echo "== $$b"; $(BIN)/python $$b || exit 1; done
+
+# docs/img/*.png for the README: a few reports with small budgets, their first screen (~1 min)
+screenshots: $(STAMP) browser
+	$(BIN)/python docs/screenshots.py
 
 lint: $(STAMP)
 	$(BIN)/ruff check workbench tests benchmarks

@@ -75,14 +75,53 @@ LAPTOP = {"width": 1366, "height": 768}
 
 # After every <details> is opened: images that did not decode, inline SVGs
 # with an empty box, and whether the page overflows the viewport sideways.
+# Reported, not asserted (the tests that need them do): tables wider than
+# their container with no ancestor that scrolls sideways (overflow-x auto or
+# scroll), and each inline SVG's axis labels. Matplotlib's SVG writes an Axes
+# as <g id="axes_N">, its x then y axis as <g id="matplotlib.axis_M"> children,
+# and an axis label as the axis group's first direct <g id="text_K"> child
+# (tick labels sit one level deeper, inside <g id="xtick_J">).
 _PAGE_PROBE = """() => {
   document.querySelectorAll('details').forEach(d => { d.open = true; });
   const img = [...document.images].filter(i => !(i.complete && i.naturalWidth > 0)).map(i => i.src);
   const svg = [...document.querySelectorAll('svg')].map((s, k) => [k, s.getBoundingClientRect()])
     .filter(([, r]) => !(r.width > 0 && r.height > 0)).map(([k]) => k);
+  const scrolls = el => {
+    for (let a = el.parentElement; a && a !== document.documentElement; a = a.parentElement) {
+      if (['auto', 'scroll'].includes(getComputedStyle(a).overflowX)) return true;
+    }
+    return false;
+  };
+  const where = el => {
+    const section = el.closest('section[id]');
+    const head = el.querySelector('caption, th')?.textContent.trim().slice(0, 40) ?? '';
+    return `${section ? '#' + section.id : 'page'} table "${head}"`;
+  };
+  const clipped = [...document.querySelectorAll('table')]
+    .filter(t => t.scrollWidth > t.parentElement.clientWidth + 1 && !scrolls(t))
+    .map(t => `${where(t)}: ${t.scrollWidth} px in ${t.parentElement.clientWidth} px`);
+  const label = axis => {
+    const text = axis && axis.querySelector(':scope > g[id^="text_"]');
+    return text ? text.textContent.trim() : '';
+  };
+  const plots = [...document.querySelectorAll('svg')].map(s => {
+    const caption = s.closest('figure')?.querySelector('figcaption')?.textContent.trim() ?? '';
+    const axes = [...s.querySelectorAll('g[id^="axes_"]')].map(a => {
+      const [x, y] = a.querySelectorAll(':scope > g[id^="matplotlib.axis_"]');
+      return {x: label(x), y: label(y)};
+    });
+    return {caption: caption.slice(0, 80), axes, hasText: s.textContent.trim().length > 0};
+  });
+  const name = el => el.tagName.toLowerCase() + (el.id ? '#' + el.id : '') +
+    (el.className && typeof el.className === 'string' ? '.' + el.className.split(' ').join('.') : '');
+  const right = el => el.getBoundingClientRect().right;
+  const wide = [...document.body.querySelectorAll('*')]  // the outermost elements past the right edge
+    .filter(el => right(el) > window.innerWidth + 0.5 && !scrolls(el))
+    .filter(el => right(el.parentElement) <= window.innerWidth + 0.5)
+    .slice(0, 5).map(el => `${name(el)} in ${where(el).split(' ')[0]} to ${Math.round(right(el))} px`);
   return {brokenImages: img, emptySvgs: svg, nSvgs: document.querySelectorAll('svg').length,
-          overflow: document.documentElement.scrollWidth - window.innerWidth,
-          text: document.body.innerText};
+          overflow: document.documentElement.scrollWidth - window.innerWidth, wide,
+          clippedTables: clipped, plots, text: document.body.innerText};
 }"""
 
 
@@ -107,16 +146,19 @@ def browser() -> Iterator[Any]:
 def check_page(browser: Any, tmp_path: Path) -> Iterator[Callable[[Path], dict[str, Any]]]:
     """Open a local HTML file, fail on anything broken, save a full-page screenshot.
 
-    Returns a function ``check(path) -> probe``; it fails the test on a console
-    error, a page error, a request that leaves the machine, a broken image, an
-    empty inline SVG or sideways overflow at laptop width, and returns the
-    probe: ``text`` (the visible text with every ``<details>`` open),
-    ``nSvgs``, ``screenshot`` (the PNG path under ``tmp_path``).
+    Returns a function ``check(path, width=None) -> probe``; it fails the test
+    on a console error, a page error, a request that leaves the machine, a
+    broken image, an empty inline SVG or sideways overflow at laptop width (or
+    at ``width`` px, 900 px high), and returns the probe: ``text`` (the visible
+    text with every ``<details>`` open), ``nSvgs``, ``clippedTables`` (tables
+    wider than their container with no sideways-scrolling ancestor), ``plots``
+    (per inline SVG: ``caption``, ``axes`` as ``{x, y}`` label texts,
+    ``hasText``) and ``screenshot`` (the PNG path under ``tmp_path``).
     """
     contexts = []
 
-    def check(path: Path) -> dict[str, Any]:
-        context = browser.new_context(viewport=LAPTOP)
+    def check(path: Path, width: int | None = None) -> dict[str, Any]:
+        context = browser.new_context(viewport=LAPTOP if width is None else {"width": width, "height": 900})
         contexts.append(context)
         page = context.new_page()
         problems: list[str] = []
@@ -128,12 +170,13 @@ def check_page(browser: Any, tmp_path: Path) -> Iterator[Callable[[Path], dict[s
                 else problems.append(f"network request: {r.url}"))
         page.goto(Path(path).resolve().as_uri(), wait_until="load")
         probe = page.evaluate(_PAGE_PROBE)
-        probe["screenshot"] = tmp_path / f"{Path(path).parent.name}.png"
+        probe["screenshot"] = tmp_path / f"{Path(path).parent.name}{'' if width is None else f'-{width}'}.png"
         page.screenshot(path=probe["screenshot"], full_page=True)
         assert not problems, problems
         assert not probe["brokenImages"], f"broken images: {probe['brokenImages']}"
         assert not probe["emptySvgs"], f"inline SVGs with an empty box: {probe['emptySvgs']}"
-        assert probe["overflow"] <= 0, f"page overflows the viewport by {probe['overflow']} px"
+        assert probe["overflow"] <= 0, (f"page overflows the viewport by {probe['overflow']} px; "
+                                        f"widest elements: {probe['wide']}")
         return probe
 
     yield check

@@ -6,6 +6,7 @@ import sqlite3
 
 import pytest
 
+from workbench.export import runs_table
 from workbench.result import Result
 from workbench.spec import SpecError
 from workbench.store import NotAStore, Store
@@ -117,3 +118,25 @@ def test_an_empty_store_of_any_format_is_taken_over(tmp_path):
     with Store(path) as store:
         store.add(_result(0))
     assert sqlite3.connect(path).execute("PRAGMA user_version").fetchone()[0] == 2
+
+
+@pytest.mark.parametrize(("stored", "return_status", "read"), [
+    ("optimal", "Solved_To_Acceptable_Level", "acceptable"),  # written before the status existed
+    ("optimal", "Solve_Succeeded", "optimal"),
+    ("acceptable", "Solved_To_Acceptable_Level", "acceptable"),
+    ("budget", "Solved_To_Acceptable_Level", "budget"),  # only an "optimal" claim is re-read
+])
+def test_an_old_optimal_acceptable_level_exit_reads_back_as_acceptable(tmp_path, stored, return_status,
+                                                                      read):
+    run = Result(problem="p", spec_sha256="s" * 64, solver="ipopt", preset_sha256="i" * 64, seed=0,
+                 status=stored, x={"a": 1.0}, objectives={"f": 1.0},
+                 certificate={"kkt_residual": 2e-9, "ipopt": {"return_status": return_status}})
+    with Store(tmp_path / "r.sqlite") as store:
+        store.add(run)
+    with Store(tmp_path / "r.sqlite") as store:
+        (got,) = store.results()
+        (row,) = runs_table(store)
+    assert got.status == read and got.ok
+    assert row["status"] == read  # and so the export
+    column = sqlite3.connect(tmp_path / "r.sqlite").execute("SELECT status FROM runs").fetchone()
+    assert column == (stored,)  # the file is read, never rewritten

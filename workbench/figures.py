@@ -20,14 +20,14 @@ from __future__ import annotations
 
 import hashlib
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Literal, get_args
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 Scale = Literal["log", "linear"]
-CurveStyle = Literal["line", "markers", "reference", "highlight"]
+CurveStyle = Literal["line", "markers", "reference", "highlight", "dashed"]
 """How a curve is drawn:
 
 ``"line"``
@@ -39,6 +39,9 @@ CurveStyle = Literal["line", "markers", "reference", "highlight"]
 ``"highlight"``
     Black markers on top of everything, a different shape per highlighted
     curve: the optimum, an estimate, the wheel centres.
+``"dashed"``
+    A dashed line in the curve's own colour: a second curve of the same design (a lower bound beside
+    its upper bound, σ_min beside σ_max).
 """
 
 
@@ -188,7 +191,114 @@ class MatrixTable:
                              f"got values of shape {[len(r) for r in rows]}")
 
 
-Figure = LinePlot | MatrixTable
+@dataclass(frozen=True, eq=False)
+class ContourPlot:
+    """A quantity over a plane of two variables, with the feasible region: filled contours of ``z``, the
+    points outside ``feasible`` shaded, constraint boundaries as lines, marked points on top.
+
+    Parameters
+    ----------
+    caption
+        The figure's caption (a sentence).
+    x, y
+        The grid's abscissae ``(n_x,)`` and ordinates ``(n_y,)``, finite and strictly increasing.
+    z
+        ``(n_y, n_x)``: ``z[j, i]`` is the value at ``(x[i], y[j])``; NaN where it is undefined (outside
+        the model's domain), which must then be outside ``feasible``.
+    feasible
+        ``(n_y, n_x)`` booleans: where every constraint holds and the model accepts the point.
+    xlabel, ylabel, zlabel
+        Axis labels and the colour bar's label, with units.
+    boundaries
+        Legend label to an ``(n_y, n_x)`` array whose zero level is drawn as a line (a constraint's
+        normalised ``g = 0``), in legend order.
+    points
+        Legend label to ``(x, y)``: the optimum, the baseline; black markers, a different shape each.
+    """
+
+    caption: str
+    x: np.ndarray
+    y: np.ndarray
+    z: np.ndarray
+    feasible: np.ndarray
+    xlabel: str
+    ylabel: str
+    zlabel: str
+    boundaries: Mapping[str, np.ndarray] = field(default_factory=dict)
+    points: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        x, y = _frozen_array(self.x, "a contour plot's x"), _frozen_array(self.y, "a contour plot's y")
+        for axis, grid in (("x", x), ("y", y)):
+            if grid.size < 2 or not np.isfinite(grid).all() or (np.diff(grid) <= 0).any():
+                raise ValueError(f"a contour plot's {axis} must be two or more finite, strictly increasing "
+                                 "values")
+        shape = (y.size, x.size)
+        z = _frozen_grid(self.z, shape, "z", float)
+        feasible = _frozen_grid(self.feasible, shape, "feasible", bool)
+        if (feasible & ~np.isfinite(z)).any():
+            raise ValueError("a contour plot's z must be finite wherever the point is feasible")
+        boundaries = {label: _frozen_grid(g, shape, f"boundary {label!r}", float)
+                      for label, g in self.boundaries.items()}
+        points = {label: (float(px), float(py)) for label, (px, py) in self.points.items()}
+        for name, value in (("x", x), ("y", y), ("z", z), ("feasible", feasible),
+                            ("boundaries", boundaries), ("points", points)):
+            object.__setattr__(self, name, value)
+
+
+def _frozen_grid(values: ArrayLike, shape: tuple[int, int], what: str, dtype: type) -> np.ndarray:
+    array = np.array(values, dtype=dtype)
+    if array.shape != shape:
+        raise ValueError(f"a contour plot's {what} must have shape {shape} (len(y), len(x)), "
+                         f"got {array.shape}")
+    array.setflags(write=False)
+    return array
+
+
+@dataclass(frozen=True, eq=False)
+class BodePlot:
+    """Complex frequency responses as a Bode diagram: magnitude in dB (``20 log10 |H|``) above, phase in
+    degrees (unwrapped) below, on one log frequency axis (rad/s), with the caption the report prints under it.
+
+    Parameters
+    ----------
+    caption
+        The figure's caption (a sentence).
+    omega
+        Frequencies (rad/s, positive, increasing), shared by every curve.
+    curves
+        Legend label to the complex response ``H(jω)`` on ``omega`` (NaN leaves a gap), in legend order.
+    unit
+        The unit of ``H`` (``"m/m"``, ``"1/s²"``): 0 dB is 1 of it (``""``: dimensionless).
+    colors
+        Legend label to a colour, as for :class:`LinePlot` (default: the label's own,
+        :func:`series_style`).
+    """
+
+    caption: str
+    omega: np.ndarray
+    curves: Mapping[str, np.ndarray]
+    unit: str = ""
+    colors: Mapping[str, str] | None = None
+
+    def __post_init__(self) -> None:
+        omega = _frozen_array(self.omega, "a Bode plot's omega")
+        if not (np.all(omega > 0) and np.all(np.diff(omega) > 0)):
+            raise ValueError("a Bode plot's omega must be positive and increasing (rad/s)")
+        curves = {}
+        for label, h in self.curves.items():
+            h = np.array(h, dtype=complex)
+            if h.shape != omega.shape:
+                raise ValueError(f"Bode curve {label!r} has shape {h.shape}; omega has {omega.shape}")
+            h.setflags(write=False)
+            curves[label] = h
+        object.__setattr__(self, "omega", omega)
+        object.__setattr__(self, "curves", curves)
+        if self.colors is not None:
+            object.__setattr__(self, "colors", dict(self.colors))
+
+
+Figure = LinePlot | MatrixTable | ContourPlot | BodePlot
 """Anything a family returns to be shown among its figures; ``workbench.report.plots.figure_markup``
 draws each kind."""
 

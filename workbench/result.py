@@ -20,8 +20,14 @@ if TYPE_CHECKING:  # python-control is imported when a controller is rebuilt, no
 
     from workbench.control.mpc import MpcDesign
 
-Status = Literal["optimal", "feasible", "infeasible", "failed", "budget"]
-STATUSES: tuple[str, ...] = ("optimal", "feasible", "infeasible", "failed", "budget")
+Status = Literal["optimal", "acceptable", "feasible", "infeasible", "failed", "budget"]
+#: Every status, best first. ``acceptable``: a gradient solver stopped at its looser "acceptable"
+#: tolerances (IPOPT's ``Solved_To_Acceptable_Level``): a feasible point, not certified optimal.
+STATUSES: tuple[str, ...] = ("optimal", "acceptable", "feasible", "infeasible", "failed", "budget")
+#: Statuses of a run that produced a feasible point (see :attr:`Result.ok`).
+FEASIBLE_STATUSES: tuple[str, ...] = ("optimal", "acceptable", "feasible", "budget")
+#: IPOPT's return status for an exit at its acceptable tolerances: the run's status is ``acceptable``.
+IPOPT_ACCEPTABLE = "Solved_To_Acceptable_Level"
 
 #: Version of the stored JSON form. 2: controller designs as a typed :class:`Design` (format 1 kept a
 #: ``controller`` field and certificate keys). A store records the format it holds (``store.Store``).
@@ -184,21 +190,33 @@ class SampledResponse:
 
 @dataclass(frozen=True, eq=False)
 class MuCurve:
-    """Upper bounds of μ over frequency ``omega`` (rad/s): robust stability and robust performance."""
+    """μ over frequency ``omega`` (rad/s): upper bounds for robust stability and robust performance, and
+    their lower bounds where they were computed (None otherwise; results stored before lower bounds were
+    kept have none)."""
 
     omega: np.ndarray
     rs_upper: np.ndarray
     rp_upper: np.ndarray
+    rs_lower: np.ndarray | None = None
+    rp_lower: np.ndarray | None = None
+
+    _FIELDS = ("omega", "rs_upper", "rp_upper", "rs_lower", "rp_lower")
 
     def __post_init__(self) -> None:
-        for name in ("omega", "rs_upper", "rp_upper"):
-            object.__setattr__(self, name, _array(getattr(self, name), f"μ curve {name}", 1))
-        if not self.omega.shape == self.rs_upper.shape == self.rp_upper.shape:
-            raise ValueError("a μ curve's omega, rs_upper and rp_upper must have the same length")
+        for name in self._FIELDS:
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, _array(getattr(self, name), f"μ curve {name}", 1))
+        if any(getattr(self, n) is not None and getattr(self, n).shape != self.omega.shape
+               for n in self._FIELDS[1:]):
+            raise ValueError("a μ curve's omega and its bounds (rs_upper, rp_upper, rs_lower, rp_lower) must "
+                             "have the same length")
 
     def __eq__(self, other: object) -> bool:
-        return isinstance(other, MuCurve) and all(_same(getattr(self, n), getattr(other, n))
-                                                  for n in ("omega", "rs_upper", "rp_upper"))
+        def same(a: np.ndarray | None, b: np.ndarray | None) -> bool:
+            return a is None and b is None or a is not None and b is not None and _same(a, b)
+
+        return isinstance(other, MuCurve) and all(same(getattr(self, n), getattr(other, n))
+                                                  for n in self._FIELDS)
 
     __hash__ = None  # type: ignore[assignment]
 
@@ -405,8 +423,16 @@ class Result:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> Result:
-        design = data.get("design")
-        return cls(**{**data, "design": None if design is None else Design.from_dict(design)})
+        """The inverse of :meth:`to_dict`. A run stored before the status ``acceptable`` existed, with
+        status ``optimal`` and IPOPT's :data:`IPOPT_ACCEPTABLE` in its certificate, reads back as
+        ``acceptable``."""
+        design, status = data.get("design"), data["status"]
+        ipopt = data.get("certificate", {}).get("ipopt")
+        if status == "optimal" and isinstance(ipopt, Mapping) and \
+                ipopt.get("return_status") == IPOPT_ACCEPTABLE:
+            status = "acceptable"
+        return cls(**{**data, "status": status,
+                      "design": None if design is None else Design.from_dict(design)})
 
     @classmethod
     def from_json(cls, text: str) -> Result:
@@ -438,6 +464,5 @@ class Result:
     @property
     def ok(self) -> bool:
         """True when the run produced a feasible point, or a design measured by its outputs."""
-        return self.status in ("optimal", "feasible", "budget") and bool(self.x or self.pareto
-                                                                           or self.design is not None
-                                                                           or self.outputs)
+        return self.status in FEASIBLE_STATUSES and bool(self.x or self.pareto or self.design is not None
+                                                         or self.outputs)

@@ -16,6 +16,10 @@ the spec's and the preset's TOML texts, the command that ran them, the data file
 hashes and the library versions, so a report can be rebuilt (``workbench report
 DIR``) and its runs reproduced. Stores written before it get the (empty) table
 when opened; their runs still read and report.
+
+Runs stored before the status ``acceptable`` existed, ``optimal`` with IPOPT's
+``Solved_To_Acceptable_Level`` in their certificate, read back as ``acceptable``
+(:meth:`workbench.result.Result.from_dict`); the file itself is never rewritten.
 """
 
 from __future__ import annotations

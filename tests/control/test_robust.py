@@ -319,3 +319,60 @@ def test_control_package_knows_no_vehicle() -> None:
             "print(sorted(m for m in sys.modules if m.startswith('workbench.problems')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+# ------------------------------------------------------------ issue 12: μ lower bounds, singular values
+def test_loop_mu_lower_bound_meets_mu_with_two_full_blocks(k_balanced) -> None:
+    """One complex actuator block and the full performance block: the two-block D-scaling bound is μ
+    (Doyle 1982), and the power iteration's certified lower bound meets it at every frequency; it never
+    exceeds it. Without ``lower`` the curve is loop_mu_upper's."""
+    from workbench.control.robust import loop_mu
+
+    uncertain = uncertain_suspension_plant(0.5)
+    curves = loop_mu(k_balanced, uncertain, OMEGA, "auto")
+    # ρ(QM) of a certificate and σ̄(DMD⁻¹) of the optimal scaling, both μ: they differ by rounding (measured
+    # 1.8e-15 above, 1.5e-12 below); 1e-9 leaves the eigenvalue's conditioning room
+    assert np.all(curves.rp_lower <= curves.rp_upper * (1 + 1e-9))
+    np.testing.assert_allclose(curves.rp_lower, curves.rp_upper, rtol=1e-9)
+    upper_only = loop_mu(k_balanced, uncertain, OMEGA, "auto", lower=False)
+    assert upper_only.rp_lower is None
+    np.testing.assert_array_equal(upper_only.rp_upper, curves.rp_upper)
+    rs, rp = loop_mu_upper(k_balanced, uncertain, OMEGA, "auto")
+    np.testing.assert_array_equal(rp, curves.rp_upper)
+    assert loop_mu(-control.ss(k_balanced), uncertain, OMEGA) is None  # the nominal loop unstable
+
+
+def test_a_mu_curve_keeps_its_lower_bounds_and_old_records_still_load(k_balanced) -> None:
+    """A design's μ curve through the stored JSON form: the lower bounds come back; a record stored before
+    they existed (no ``rs_lower``, ``rp_lower``) loads with None; a bound of another length is refused."""
+    from workbench.control.robust import loop_mu
+    from workbench.result import Design, MuCurve
+
+    curves = loop_mu(k_balanced, uncertain_suspension_plant(0.5), OMEGA)
+    mu = MuCurve(OMEGA, rs_upper=curves.rs_upper, rp_upper=curves.rp_upper, rp_lower=curves.rp_lower)
+    stored = dataclasses.asdict(Design("hinf", mu=mu))
+    assert Design.from_dict(stored).mu == mu
+    old = {**stored, "mu": {k: v for k, v in stored["mu"].items() if k not in ("rs_lower", "rp_lower")}}
+    loaded = Design.from_dict(old).mu
+    assert loaded.rp_lower is None and loaded.rs_lower is None and loaded != mu
+    np.testing.assert_array_equal(loaded.rp_upper, mu.rp_upper)
+    with pytest.raises(ValueError, match="same length"):
+        MuCurve(OMEGA, curves.rs_upper, curves.rp_upper, rp_lower=curves.rp_lower[:-1])
+
+
+def test_singular_values_are_python_controls_and_peak_at_the_hinf_norm(k_balanced) -> None:
+    """σ of the weighted closed loop on a grid against python-control's singular_values_response, and the
+    largest over a dense grid around the H∞ norm's frequency equal to the norm (Boyd–Balakrishnan)."""
+    from workbench.control.robust import singular_values
+
+    loop = lower_lft(suspension_plant(0.5), control.ss(k_balanced), 2, 1)
+    sv = singular_values(loop, OMEGA)
+    reference = np.asarray(control.singular_values_response(loop, OMEGA).magnitude).reshape(-1, OMEGA.size)
+    # one frequency response evaluated two ways: rounding of σ_max, 1e-9 relative (σ_min is zero to
+    # rounding here, the loop has rank 2: compared absolutely against σ_max)
+    np.testing.assert_allclose(sv[:, 0], reference[0], rtol=1e-9)
+    np.testing.assert_allclose(sv[:, -1], reference[-1], atol=1e-9 * sv[:, 0].max())
+    norm = hinf_norm(loop)
+    around = norm.frequency * np.linspace(0.999, 1.001, 201)
+    # the norm's bisection is relative 1e-9 and the peak is flat to second order: 1e-7 on this grid
+    assert singular_values(loop, around)[:, 0].max() == pytest.approx(norm.norm, rel=1e-7)

@@ -303,3 +303,45 @@ def test_written_readings_read_back_exactly(tmp_path):
         np.testing.assert_array_equal(getattr(back, field), getattr(readings, field))
     np.testing.assert_allclose(back.angle, readings.angle, rtol=1e-15)
     assert set(KINDS) >= set(back.kind)
+
+
+def test_correlation_is_the_covariance_scaled_by_the_standard_errors(noisy):
+    """D⁻¹ C D⁻¹ against curve_fit's covariance (forward model, finite-difference Jacobian): symmetric,
+    unit diagonal, positive semi-definite."""
+    readings, estimate = noisy
+    weights = np.array([KINDS[k] for k in readings.kind])
+
+    def model(_, m, x, y, z):
+        w = loads(GEOMETRY, m, x, y, z, readings.axis, readings.angle)
+        return np.sum(weights * np.stack([w.front_left, w.front_right, w.rear_left, w.rear_right], -1), -1)
+
+    _, pcov = optimize.curve_fit(model, None, readings.value, p0=estimate.values, sigma=readings.sd,
+                                 absolute_sigma=True)
+    d = np.sqrt(np.diag(pcov))
+    corr = estimate.correlation
+    # curve_fit's forward differences (step ~√eps of each unknown) are off by ~√eps ≈ 1.5e-8 relative,
+    # the readings being quadratic in θ; 1e-6 leaves margin (measured 1.1e-8)
+    np.testing.assert_allclose(corr, pcov / np.outer(d, d), atol=1e-6)
+    np.testing.assert_array_equal(np.diag(corr), 1.0)
+    np.testing.assert_allclose(corr, corr.T, atol=1e-14)  # the inverse of JᵀWJ: symmetric to round-off
+    assert np.linalg.eigvalsh(corr).min() > 0  # positive definite: the design is identifiable
+    assert np.abs(corr).max() <= 1.0
+
+
+def test_intervals_are_normal_quantiles_and_cover_the_truth():
+    """θ̂ ± z se with z = Φ⁻¹((1 + level)/2): 1.959963984540054 at 95 % and 1 at erf(1/√2) (closed
+    forms); over 400 seeded repeats each unknown's 95 % interval covers the truth 95 % of the time."""
+    readings = cog.synthesise_readings(TRUTH, DESIGN, SD, np.random.default_rng(3))
+    e = cog.estimate_cog(readings, GEOMETRY, linear_solver=None)
+    np.testing.assert_allclose(e.intervals() - e.values[:, None],
+                               np.outer(e.std_errors, [-1.959963984540054, 1.959963984540054]), rtol=1e-12)
+    one_sigma = e.intervals(level=0.6826894921370859)  # erf(1/√2)
+    np.testing.assert_allclose(one_sigma[:, 1] - e.values, e.std_errors, rtol=1e-12)
+    rng, truth, repeats = np.random.default_rng(21), _truth(TRUTH), 400
+    hits = np.zeros(4)
+    for _ in range(repeats):
+        ci = cog.estimate_cog(cog.synthesise_readings(TRUTH, DESIGN, SD, rng), GEOMETRY,
+                              linear_solver=None).intervals()
+        hits += (ci[:, 0] <= truth) & (truth <= ci[:, 1])
+    # binomial standard error sqrt(0.95·0.05/400) = 0.011; ±3 of them (measured 0.955, 0.948, 0.958, 0.963)
+    np.testing.assert_allclose(hits / repeats, 0.95, atol=3 * np.sqrt(0.95 * 0.05 / repeats))

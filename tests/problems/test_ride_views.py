@@ -146,8 +146,11 @@ def test_a_slow_road_pattern_is_followed_by_the_body():
 
 def test_the_design_section_draws_the_lti_designs_and_names_the_others():
     """passive, LQG and skyhook through the solvers: the PSD and transmissibility figures carry the two LTI
-    designs in their table colours, the passive curves are the pitch-plane car solved directly, and every
-    caption names the semi-active design as not LTI."""
+    designs in their own colours (:func:`series_style`), the passive heave transmissibility (a Bode diagram:
+    complex, so magnitude and phase) is the pitch-plane car solved directly, and every caption names the
+    semi-active design as not LTI."""
+    from workbench.figures import series_style
+    from workbench.report.plots import bode_phase
     from workbench.solvers import solve
 
     problem = _problem("half_car_active")
@@ -157,10 +160,14 @@ def test_the_design_section_draws_the_lti_designs_and_names_the_others():
     assert [f.caption.split(" ")[0] for f in views] == ["Wk-weighted", "Unweighted", "Heave", "Pitch"]
     for figure in views:
         assert list(figure.curves) == ["passive", "halfcar_lqg"]
-        assert figure.colors == {"passive": "C0", "halfcar_lqg": "C1", "halfcar_skyhook": "C2"}
+        assert figure.colors == {s: series_style(s).color
+                                 for s in ("passive", "halfcar_lqg", "halfcar_skyhook")}
         assert "not drawn: halfcar_skyhook (semi-active dampers, not LTI)" in figure.caption
-    passive = views[2].curves["passive"]
+    heave = views[2]
+    passive, freq = heave.curves["passive"], heave.omega / (2 * np.pi)
     v = problem.parameters
-    np.testing.assert_allclose(passive.y, np.abs(_pitch_plane(v, passive.x)[:, 1] @ [1.0, 1.0]), rtol=1e-9)
+    direct = _pitch_plane(v, freq)[:, 1] @ [1.0, 1.0]
+    np.testing.assert_allclose(passive, direct, rtol=1e-9)  # complex: the magnitude and the phase
+    np.testing.assert_allclose(bode_phase(passive), np.unwrap(np.angle(direct)), atol=1e-9)
     lqg = results[1].design.controller
     np.testing.assert_allclose(views[0].curves["halfcar_lqg"].y, half.ride_views(v, lqg).seat_wk)

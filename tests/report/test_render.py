@@ -19,7 +19,8 @@ def section(html: str, name: str) -> str:
 
 
 def assert_self_contained(html: str) -> None:
-    assert "<script" not in html and "<link" not in html and "<img" not in html
+    assert not re.search(r"<script\b[^>]*\bsrc\s*=", html)  # the one inline script, never a fetched one
+    assert "<link" not in html and "<img" not in html
     assert not re.search(r"""(?:src|href)\s*=\s*["']?(?:https?:)?//""", html)
     assert not re.search(r"url\(\s*['\"]?(?:https?:)?//", html)
 
@@ -78,7 +79,7 @@ def test_comparison_tables(single_problem, single_results, presets, tmp_path: Pa
     html = render_comparison(single_problem, single_results, tmp_path, presets).read_text()
     table = section(html, "comparison")
     assert "<details>" in table and "Every run (6)" in table
-    assert '<td class="num">100 %</td>' in table and '<td class="num">25 %</td>' in table
+    assert '>100 %</td>' in table and '>25 %</td>' in table
     assert "Runs without a feasible result (1)" in table
     assert "relative gap of the best feasible value to the best known value (0.625)" in table
     assert "success threshold" in table  # the 1e-4 line in the convergence plot

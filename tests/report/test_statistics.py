@@ -7,7 +7,9 @@ import pytest
 from scipy.stats import norm
 
 from workbench.problems.base import Family, Objective, Output, Parameter, Problem, Variable
+from workbench.report import statistics
 from workbench.report.statistics import (
+    TARGET_RTOLS,
     best_known,
     certification,
     comparison_table,
@@ -15,6 +17,7 @@ from workbench.report.statistics import (
     evaluations_to_target,
     gap_history,
     hypervolume,
+    multi_target_ecdf,
     rank_sum_p,
     run_hypervolumes,
     run_table,
@@ -140,6 +143,24 @@ def test_comparison_table_ecdf(results):
     a, b = comparison_table(problem("min"), results)
     assert a["ecdf"] == [(50.0, 0.2), (100.0, 0.4)]  # two of five runs reach 1.0 within 1e-4
     assert b["ecdf"] == [(7.0, 0.5)]
+
+
+def test_multi_target_ecdf_counts_run_target_pairs_by_hand():
+    # targets 1, 0.1, 0.01 relative to the best known 1.0; run A: gap 0.5 at 10 (reaches 1), 0.05 at 20
+    # (0.1), 0 at 40 (0.01); run B: gap 2 at 5 (none), 0.5 at 30 (1); run C failed (counts, reaches none)
+    a = run("s", 0, 1.0, history=[[10, 1.5], [20, 1.05], [40, 1.0]])
+    b = run("s", 1, 1.5, history=[[5, 3.0], [30, 1.5]])
+    c = run("s", 2, None)
+    steps = multi_target_ecdf([a, b, c], 1.0, "min", rtols=(1.0, 0.1, 0.01))
+    assert steps == [(10.0, 1 / 9), (20.0, 2 / 9), (30.0, 3 / 9), (40.0, 4 / 9)]
+    assert multi_target_ecdf([c], 1.0, "min") == []
+    # with the success tolerance as the only target it is the single-target ECDF
+    assert multi_target_ecdf([a, b, c], 1.0, "min", rtols=(1e-4,)) == ecdf([40.0, None, None])
+
+
+def test_multi_target_targets_are_five_per_decade_down_to_the_success_tolerance():
+    assert TARGET_RTOLS[0] == 1.0 and TARGET_RTOLS[-1] == pytest.approx(statistics.RTOL, rel=1e-12)
+    assert np.allclose(np.diff(np.log10(TARGET_RTOLS)), -0.2)
 
 
 def test_rank_sum_p_against_textbook_values():
@@ -308,3 +329,25 @@ def test_continuous_hypervolume_of_a_sampled_curve_converges_to_the_integral():
     dense_pts = np.column_stack([dense, (1 - dense) ** 2])
     assert hypervolume(dense_pts, ref) < exact  # any finite set stays below the curve
     assert continuous_hypervolume(dense_pts, ref) == pytest.approx(exact, rel=1e-6)
+
+
+def test_an_acceptable_run_is_feasible_counted_under_its_own_status(results):
+    # A's seed-1 run (1.00005, within 1e-4 of the best 1.0) stopped at IPOPT's acceptable level
+    # instead: still a feasible success at the same 100 evaluations, counted as "acceptable"
+    results[1] = run("A", 1, 1.00005, [(10, 2.0), (100, 1.00005)], wall=2.0, status="acceptable")
+    a, _ = comparison_table(problem("min"), results)
+    assert a["statuses"] == {"optimal": 1, "acceptable": 1, "feasible": 1, "failed": 1, "budget": 1}
+    assert a["n_feasible"] == 4 and a["success_rate"] == 2 / 5
+    assert a["median_evaluations_to_target"] == pytest.approx((50 + 100) / 2)
+
+
+def test_certification_names_an_optimal_run_before_a_better_residual_at_the_acceptable_level():
+    # tractor_ballast_drawbar measured: IPOPT seed 0 optimal (residual 1.5e-13), seed 2 acceptable
+    # (1.4e-13) at the same value; the certificate names seed 0, the run the page shows as best
+    results = [_certified("ipopt", 0, 2.0, 1.5e-13), _certified("ipopt", 2, 2.0, 1.4e-13)]
+    results[1].status = "acceptable"
+    c = certification(problem("min"), results, {"ipopt"})
+    assert (c["gradient"]["seed"], c["gradient"]["kkt_residual"]) == (0, 1.5e-13)
+    # with both acceptable the smaller residual is named again
+    results[0].status = "acceptable"
+    assert certification(problem("min"), results, {"ipopt"})["gradient"]["seed"] == 2

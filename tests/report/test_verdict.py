@@ -9,10 +9,20 @@ import numpy as np
 import pytest
 
 from tests.report.conftest import OPTIMAL_VALUE, OPTIMUM, PRESETS, bowl_problem
-from workbench.problems.base import Constraint, Family, Objective, Output, Parameter, Problem, Variable
-from workbench.report import render_comparison, statistics
+from workbench.problems.base import (
+    STATIC_DEFLECTION_LIMIT,
+    Constraint,
+    Family,
+    Objective,
+    Output,
+    Parameter,
+    Problem,
+    Variable,
+)
+from workbench.report import render_comparison, render_run, statistics
 from workbench.report.verdict import Verdict, verdict
 from workbench.solvers.base import SolverPreset, make_result
+from workbench.spec import load_preset, load_spec
 
 IPOPT = SolverPreset(name="ipopt", algorithm="casadi.ipopt", budget=500, options={})
 BASELINE_VALUE = (2.0 - 1) ** 2 + (0.2 - 2) ** 2 + 0.5  # the bowl at its baseline (2, 0.2): 4.74
@@ -67,11 +77,20 @@ def test_verdict_names_the_certified_best_with_ratios_by_hand(single_problem, si
 def test_acceptable_level_exit_is_not_called_certified(single_problem):
     p = single_problem
     acceptable = {"kkt_residual": 2e-9, "ipopt": {"return_status": "Solved_To_Acceptable_Level"}}
-    results = [bowl_run(p, IPOPT, 0, OPTIMUM, 30, certificate=acceptable),
+    results = [bowl_run(p, IPOPT, 0, OPTIMUM, 30, status="acceptable", certificate=acceptable),
                bowl_run(p, PRESETS["ga"], 0, OPTIMUM + [1e-3, -1e-3], 2000, status="budget")]
     v = judge(p, results)
     assert v.best.solver == "ipopt" and v.best.certificate == "acceptable-level exit"
     assert kinds(v) == ["acceptable-exit"] and "ipopt seed 0" in v.warnings[0].text
+
+
+def test_an_acceptable_run_wears_the_amber_badge_not_the_green_one(single_problem, presets, tmp_path: Path):
+    p = single_problem
+    acceptable = {"kkt_residual": 2e-9, "ipopt": {"return_status": "Solved_To_Acceptable_Level"}}
+    results = [bowl_run(p, IPOPT, 0, OPTIMUM, 30, status="acceptable", certificate=acceptable)]
+    html = render_comparison(p, results, tmp_path / "acceptable", {**presets, "ipopt": IPOPT}).read_text()
+    assert '<span class="badge acceptable"' in html and '<span class="badge optimal"' not in html
+    assert re.search(r"\.badge\.acceptable \{ background: #[0-9a-f]{6}; \}", html)  # its own colour
 
 
 def test_metaheuristic_only_and_an_optimal_run_far_from_the_best(single_problem):
@@ -115,7 +134,8 @@ class Spring(Family):
     name = "spring"
     description = "spring under a body"
     parameters = (Parameter("k", 1e4, "N/m", "spring rate"), Parameter("mass", 400.0, "kg", "body mass"))
-    outputs = (Output("cost", "1", "k / 1 N/m"), Output("static_deflection", "m", "m g / k"))
+    outputs = (Output("cost", "1", "k / 1 N/m"),
+               Output("static_deflection", "m", "m g / k", limit=STATIC_DEFLECTION_LIMIT))
 
     def model(self, values):
         return {"cost": values["k"] / 1.0, "static_deflection": values["mass"] * 9.81 / values["k"]}
@@ -165,3 +185,36 @@ def test_too_few_runs_read_in_the_page(single_problem, single_results, presets, 
     html = render_comparison(single_problem, single_results, tmp_path / "few", presets).read_text()
     assert "too few runs for a test" in html
 
+
+
+# ------------------------------------------------------------ angles in degrees
+def rows(html: str, name: str) -> list[list[str]]:
+    """The cells (tags stripped) of every table row of ``html`` that starts with ``name``."""
+    found = re.findall(rf"<tr><td><code>{name}</code>.*?</tr>", html)
+    return [[re.sub(r"<[^>]+>", "", c) for c in re.findall(r"<td[^>]*>(.*?)</td>", row)] for row in found]
+
+
+def test_a_run_page_shows_the_specs_angles_in_degrees(tmp_path: Path):
+    # tractor_overturn_speed: "on a 10° side slope" in its title, slope = "10 deg" in the spec
+    problem = load_spec("problems/tractor_overturn_speed.toml").build()
+    result = make_result(problem, load_preset("ipopt"), 0, x=[2.0], status="feasible", n_evaluations=1,
+                         history=[[1, 2.0]])
+    html = render_run(problem, result, tmp_path / "overturn").read_text()
+    assert rows(html, "slope") == [["slope", "10", "°", "side slope θ"]]  # 0.1745 rad before
+    # the static tip slope tan β = (T/2) / h = 0.8 / 0.9: 41.63° (0.7266 rad), value and baseline
+    (tip,) = rows(html, "static_tip_slope")
+    expected = f"{np.degrees(np.arctan(0.8 / 0.9)):.2f}"
+    assert tip[1:4] == [expected, "°", expected]
+
+
+def test_a_comparison_shows_an_angle_variable_in_degrees(presets, tmp_path: Path):
+    # ch6_problem1: the slope is the variable, 0–20 deg, baseline 10 deg; the best is level ground
+    problem = load_spec("problems/ch6_problem1.toml").build()
+    runs = [make_result(problem, PRESETS["ga"], 0, x=[0.0], status="feasible", n_evaluations=10,
+                        history=[[10, 24.4e3]])]
+    html = render_comparison(problem, runs, tmp_path / "ch6", presets).read_text()
+    assert ["slope", "0", "20", "°", "10"] in [r[:5] for r in rows(html, "slope")]  # the problem statement
+    v = judge(problem, runs, gradient=())
+    (slope,) = v.variables
+    assert (slope.unit, slope.value, slope.baseline, slope.at_bound) == ("deg", 0.0, pytest.approx(10.0),
+                                                                         "lower")

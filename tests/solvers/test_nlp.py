@@ -8,8 +8,10 @@ from typing import Any
 import numpy as np
 import pytest
 
-from workbench.problems.base import Family, Objective, Output, Parameter, Problem, Variable
+from tests.solvers.conftest import Quadratic
+from workbench.problems.base import Constraint, Family, Objective, Output, Parameter, Problem, Variable
 from workbench.solvers import SolverPreset, nlp, solve
+from workbench.solvers.certificate import KKT_TOL
 from workbench.solvers.nlp import LEX_TOL, start_points
 
 IPOPT = SolverPreset("ipopt", "casadi.ipopt", budget=2000, options={"starts": 4})
@@ -216,3 +218,33 @@ def test_the_sweep_keeps_the_budget_through_its_second_stages(budget):
     _, _, r = flat_in_y_front(budget)
     assert r.status == "budget" and r.n_evaluations == budget
     assert r.history[-1][0] == budget
+
+
+# ------------------------------------------------------------- acceptable-level exits
+def degenerate_problem(objectives: list[Objective]) -> Problem:
+    """x² + y² == 0 on [-2, 2]²: the origin is the only feasible point, and there ∇h = 0 while
+    ∇(x + y) = (1, 1), so no multiplier satisfies the KKT conditions (LICQ and MFCQ fail). IPOPT
+    cannot drive its dual infeasibility to its tolerance and stops at its acceptable level."""
+    return Problem("degenerate", Quadratic(), {}, [Variable("x", -2.0, 2.0), Variable("y", -2.0, 2.0)],
+                   objectives, [Constraint("r2", equal=0.0)])
+
+
+def test_an_acceptable_level_exit_is_acceptable_not_optimal():
+    r = solve(degenerate_problem([Objective("s")]), IPOPT, seed=0)
+    assert r.certificate["ipopt"]["return_status"] == "Solved_To_Acceptable_Level"
+    assert r.status == "acceptable" and r.ok
+    # feasible: |h| = x² + y² <= FEASIBILITY_TOL = 1e-8 allows a radius up to 1e-4 (measured 7e-13)
+    np.testing.assert_allclose(xy(r), 0.0, atol=1e-4)
+    # no multiplier exists at the origin, so the KKT check cannot certify it (measured 0.39)
+    assert r.certificate["kkt_residual"] > KKT_TOL
+
+
+def test_an_epsilon_sweep_with_acceptable_subproblems_is_acceptable():
+    # objectives x + y and (x - 2)² + y² on the single feasible point: every subproblem ends at
+    # the origin, f = (0, 4), at IPOPT's acceptable level
+    r = solve(degenerate_problem([Objective("s"), Objective("f2")]),
+              SolverPreset("ipopt", "casadi.ipopt", budget=2000, options={"starts": 2, "points": 3}), 0)
+    assert r.status == "acceptable" and r.ok
+    F = np.array([[p["objectives"]["s"], p["objectives"]["f2"]] for p in r.pareto])
+    # radius <= 1e-4 (feasibility, as above) moves s by <= 1.5e-4 and f2 by <= 4.1e-4 (measured 4e-9)
+    np.testing.assert_allclose(F, np.tile([0.0, 4.0], (len(F), 1)), atol=5e-4)

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 
+from workbench.result import STATUSES
 from workbench.solvers import ALGORITHMS, SolverPreset, resolve_options, solve
 
 REPO = Path(__file__).resolve().parents[2]
@@ -84,5 +85,5 @@ def test_docs_describe_every_option_with_its_default_and_every_status():
         section = text.split(f"### `{algorithm}`")[1].split("\n## ")[0].split("\n### ")[0]
         for name, option in record.options.items():
             assert f"| `{name}` | `{_toml(option.default)}` |" in section, (algorithm, name)
-    for status in ("optimal", "feasible", "infeasible", "budget", "failed"):
-        assert f"`{status}`" in text
+    for status in STATUSES:
+        assert f"| `{status}` |" in text, status

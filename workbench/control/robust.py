@@ -45,10 +45,13 @@ __all__ = [
     "WorstCase",
     "allpass_interpolant",
     "analyse_loop",
+    "LoopMu",
     "frequency_response",
+    "loop_mu",
     "loop_mu_upper",
     "mu_bounds",
     "mu_upper_two_blocks",
+    "singular_values",
 ]
 
 #: Default frequency grid (rad/s): 200 points, log-spaced over 0.1 … 1000 rad/s.
@@ -77,6 +80,17 @@ def frequency_response(sys: control.StateSpace, omega: np.ndarray) -> np.ndarray
         return np.broadcast_to(d.astype(complex), (w.size, *d.shape)).copy()
     pencil = 1j * w[:, None, None] * np.eye(a.shape[0]) - a
     return c @ np.linalg.solve(pencil, np.broadcast_to(b, (w.size, *b.shape))) + d
+
+
+def singular_values(sys: control.StateSpace, omega: np.ndarray) -> np.ndarray:
+    """The singular values of ``G(jω)`` (:func:`frequency_response`) on a grid, largest first: ``σ_max``
+    is column 0 (its supremum over ω is ``‖G‖∞``), ``σ_min`` the last.
+
+    Returns
+    -------
+    ndarray, shape (n_freq, min(n_outputs, n_inputs))
+    """
+    return np.linalg.svd(frequency_response(sys, omega), compute_uv=False)
 
 
 # ---------------------------------------------------------------- μ bounds
@@ -215,26 +229,51 @@ def mu_bounds(
 # ---------------------------------------------------------------- Δ realisation
 
 
-def loop_mu_upper(controller: control.LTI, uncertain: UncertainPlant, omega: np.ndarray,
-                  upper: UpperMethod = "balanced") -> tuple[np.ndarray, np.ndarray] | None:
-    """μ upper bounds over ``omega`` of ``u = K y`` on ``uncertain``: robust stability (the Δ channels)
-    and robust performance (with the performance block); ``None`` when the nominal loop is unstable.
+#: Starts of the power iteration for a loop's μ_RP lower-bound curve (:func:`loop_mu`). One start reaches
+#: the four-start bound (:func:`workbench.control.mu.mu_lower_power`'s default) within 2e-5 of the upper
+#: bound on the half- and full-car loops and 8e-4 on the yaw loop, at a third of the time (docs/control.md).
+LOWER_STARTS = 1
 
-    The cheap per-design curve a family reports beside its other metrics (:func:`mu_bounds` without the
-    lower bound on the loop ``F_l(P, K)``); :func:`analyse_loop` gives bounds with certificates, the
+
+class LoopMu(NamedTuple):
+    """μ over a frequency grid of a loop (:func:`loop_mu`): the upper bounds for robust stability and
+    robust performance, and the robust-performance lower bound (None when not computed)."""
+
+    rs_upper: np.ndarray
+    rp_upper: np.ndarray
+    rp_lower: np.ndarray | None
+
+
+def loop_mu(controller: control.LTI, uncertain: UncertainPlant, omega: np.ndarray,
+            upper: UpperMethod = "balanced", *, lower: bool = True) -> LoopMu | None:
+    """μ bounds over ``omega`` of ``u = K y`` on ``uncertain``: the upper bounds for robust stability (the Δ
+    channels) and robust performance (with the performance block), and with ``lower`` the robust-performance
+    lower bound at the same frequencies (:func:`workbench.control.mu.mu_lower_power`, :data:`LOWER_STARTS`
+    starts: each value is certified by an explicit Δ, so it never exceeds μ nor the upper bound); ``None``
+    when the nominal loop is unstable.
+
+    The cheap per-design curve a family reports beside its other metrics (:func:`mu_bounds` on the loop
+    ``F_l(P, K)``, no peak refinement); :func:`analyse_loop` gives bounds with certificates, the
     worst-case gain and refined peaks.
     """
-    from workbench.control.hinf import lower_lft
-    from workbench.control.norms import is_stable
-
     loop = lower_lft(uncertain.plant, control.ss(controller), uncertain.nmeas, uncertain.ncon)
     if not is_stable(loop):
         return None
     M = frequency_response(loop, omega)
     n = uncertain.structure.n_unc
+    blocks = uncertain.structure.rp_blocks()
     rs = mu_bounds(M[:, :n, :n], uncertain.structure.rs_blocks(), upper, with_lower=False)[0]
-    rp = mu_bounds(M, uncertain.structure.rp_blocks(), upper, with_lower=False)[0]
-    return rs, rp
+    rp = mu_bounds(M, blocks, upper, with_lower=False)[0]
+    rp_lower = mu_lower_power(M, blocks, n_starts=LOWER_STARTS)[0] if lower else None
+    return LoopMu(rs, rp, rp_lower)
+
+
+def loop_mu_upper(controller: control.LTI, uncertain: UncertainPlant, omega: np.ndarray,
+                  upper: UpperMethod = "balanced") -> tuple[np.ndarray, np.ndarray] | None:
+    """The μ upper bounds ``(rs, rp)`` of :func:`loop_mu` (no lower bound); ``None`` when the nominal loop
+    is unstable."""
+    curves = loop_mu(controller, uncertain, omega, upper, lower=False)
+    return None if curves is None else (curves.rs_upper, curves.rp_upper)
 
 
 def allpass_interpolant(value: complex, omega0: float) -> control.TransferFunction:

@@ -581,6 +581,21 @@ class CogEstimate:
         """Standard errors of ``(m, x_G, y_G, z_G)``."""
         return np.sqrt(np.diag(self.cov))
 
+    @property
+    def correlation(self) -> np.ndarray:
+        """Correlation matrix ``D⁻¹ C D⁻¹`` of ``(m, x_G, y_G, z_G)``, ``D = diag(standard errors)``."""
+        corr = self.cov / np.outer(self.std_errors, self.std_errors)
+        np.fill_diagonal(corr, 1.0)  # exactly, not to round-off
+        return corr
+
+    def intervals(self, level: float | None = None) -> np.ndarray:
+        """Per-unknown confidence intervals ``θ̂ ± z se``, shape (4, 2), with ``z`` the normal quantile of
+        ``(1 + level)/2``: the covariance is from the stated σ, not estimated from the residuals, so
+        the normal quantile applies, not Student's t."""
+        level = self.level if level is None else level
+        half = stats.norm.ppf((1 + level) / 2) * self.std_errors
+        return np.column_stack([self.values - half, self.values + half])
+
     def named(self) -> dict[str, float]:
         """``{"mass": ..., "x_G": ..., "y_G": ..., "z_G": ...}``."""
         return dict(zip(UNKNOWNS, self.values.tolist()))

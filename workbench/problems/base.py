@@ -163,13 +163,74 @@ class Parameter:
 
 
 @dataclass(frozen=True)
+class EngineeringLimit:
+    """Where an engineer would flag an output that a spec need not bound: ``lower <= value <= upper``
+    (either side optional, SI, in the output's unit), why in one line, and the published source.
+
+    Declared on the family's :class:`Output`; a comparison's verdict warns when the best design
+    lies outside it and the spec has no constraint on that output. Checked here, once: a bound is
+    finite, at least one is given, ``lower < upper``, and ``why`` and ``source`` are one non-empty line.
+    """
+
+    lower: float | None = None
+    upper: float | None = None
+    why: str = ""
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        bounds = [b for b in (self.lower, self.upper) if b is not None]
+        if not bounds or not all(math.isfinite(b) for b in bounds):
+            raise ValueError(f"an engineering limit needs a finite lower or upper bound, got lower = "
+                             f"{self.lower}, upper = {self.upper}")
+        if self.lower is not None and self.upper is not None and not self.lower < self.upper:
+            raise ValueError(f"an engineering limit needs lower < upper, got lower = {self.lower:g}, "
+                             f"upper = {self.upper:g}")
+        for name in ("why", "source"):
+            text = getattr(self, name)
+            if not text.strip() or "\n" in text:
+                raise ValueError(f"an engineering limit's {name} must be one non-empty line")
+
+    def crossed(self, value: float | None) -> Literal["below", "above"] | None:
+        """``"below"`` or ``"above"`` the limit, None inside it (or for an undefined value)."""
+        if value is None or not math.isfinite(value):
+            return None
+        if self.lower is not None and value < self.lower:
+            return "below"
+        return "above" if self.upper is not None and value > self.upper else None
+
+
+#: Ride: a body (heave, pitch) natural frequency of road and off-road vehicles.
+RIDE_FREQUENCY_LIMIT = EngineeringLimit(
+    0.8, 2.0, "below 0.8 Hz the body floats toward the 0.1–0.5 Hz band of motion sickness; above 2 Hz the "
+              "ride is harsh, nearing the 4–8 Hz band of greatest sensitivity to vertical vibration",
+    "Gillespie (1992), Fundamentals of Vehicle Dynamics, ch. 5; ISO 2631-1:1997")
+#: Ride: the static spring deflection under the sprung weight, ``g / (2π f)²`` of the body frequency f.
+STATIC_DEFLECTION_LIMIT = EngineeringLimit(
+    upper=0.5, why="a body frequency of (1/2π)√(g/0.5 m) = 0.70 Hz, below the 1–1.5 Hz of road vehicles, and "
+                   "no room to package the spring",
+    source="Gillespie (1992), Fundamentals of Vehicle Dynamics, ch. 5")
+#: Road holding: the RMS dynamic tyre load over the static wheel load.
+TYRE_LOAD_RATIO_LIMIT = EngineeringLimit(
+    upper=1.0, why="an RMS dynamic tyre load above the static load: a Gaussian load leaves the ground "
+                   "Φ(−1) = 16 % of the time (road-holding designs keep the ratio near 1/3)",
+    source="Mitschke & Wallentowitz (2014), Dynamik der Kraftfahrzeuge, 5th ed., Springer, road holding")
+#: Tractors: the share of the weight left on the front (steered) axle under drawbar load.
+STEERING_LOAD_LIMIT = EngineeringLimit(
+    lower=0.2, why="with less than 20 % of the weight on the front axle the tractor loses steering control "
+                   "(and nears the front lifting: rearward overturn)",
+    source="Goering & Hansen (2004), Engine and Tractor Power, 4th ed., ASAE: weight transfer and ballasting")
+
+
+@dataclass(frozen=True)
 class Output:
-    """A named model output (objective or constraint candidate)."""
+    """A named model output (objective or constraint candidate), and optionally the engineering
+    limit (:class:`EngineeringLimit`) a verdict flags it by when the spec leaves it unbounded."""
 
     name: str
     unit: str = ""
     description: str = ""
     per_design: bool = False  # computed once per finished design (Family.finish), not per candidate
+    limit: EngineeringLimit | None = None
 
 
 @dataclass(frozen=True)

@@ -39,7 +39,18 @@ from workbench.models import energy, full_car, iso2631, road_tracks, spectral
 from workbench.models.vehicle import GRAVITY
 from workbench.problems import ride_views as rv
 from workbench.problems import speed_sweep
-from workbench.problems.base import NON_NEGATIVE, POSITIVE, DomainCheck, Family, Output, Parameter, Problem
+from workbench.problems.base import (
+    NON_NEGATIVE,
+    POSITIVE,
+    RIDE_FREQUENCY_LIMIT,
+    STATIC_DEFLECTION_LIMIT,
+    TYRE_LOAD_RATIO_LIMIT,
+    DomainCheck,
+    Family,
+    Output,
+    Parameter,
+    Problem,
+)
 from workbench.problems.regenerative_suspension import EFFICIENCY
 
 #: The grid: 7-point Gauss–Legendre rules on 8 panels per decade from 0.05 Hz to 1 kHz, plus one node
@@ -289,7 +300,7 @@ class FullCarRide(Family):
         Output("seat_vtv_worst", "m/s^2", "largest seat vibration total value over the speeds"),
         Output("seat_az_wk_rms", "m/s^2", "Wk-weighted RMS vertical seat acceleration, speed-weighted mean"),
         Output("tyre_load_ratio_worst", "", "largest RMS dynamic tyre load / static corner load over the "
-               "corners and speeds"),
+               "corners and speeds", limit=TYRE_LOAD_RATIO_LIMIT),
         Output("travel_3sigma_worst", "m", "3 x the largest RMS suspension travel over the corners and "
                "speeds"),
         Output("pitch_rms_worst", "rad", "largest RMS body pitch relative to the axles, "
@@ -314,11 +325,11 @@ class FullCarRide(Family):
                "the speeds (one output per axle: the two axles' damper velocities are close, and a max of "
                "both would put a kink where a rotor-speed limit binds)"),
         Output("static_deflection_worst", "m", "largest static spring deflection under the sprung weight, "
-               "m_s g b / (2 L k_sf) front, m_s g a / (2 L k_sr) rear"),
+               "m_s g b / (2 L k_sf) front, m_s g a / (2 L k_sr) rear", limit=STATIC_DEFLECTION_LIMIT),
         Output("heave_frequency", "Hz", "undamped natural frequency of the heave-dominated body mode",
-               per_design=True),
+               per_design=True, limit=RIDE_FREQUENCY_LIMIT),
         Output("pitch_frequency", "Hz", "undamped natural frequency of the pitch-dominated body mode",
-               per_design=True),
+               per_design=True, limit=RIDE_FREQUENCY_LIMIT),
         Output("roll_frequency", "Hz", "undamped natural frequency of the roll-dominated body mode",
                per_design=True),
         Output("grid_error", "", "largest relative error of an RMS value of the fixed frequency grid against "

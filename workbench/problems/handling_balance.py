@@ -37,6 +37,7 @@ from workbench.problems.base import (
     POSITIVE,
     Domain,
     DomainCheck,
+    EngineeringLimit,
     Family,
     Output,
     Parameter,
@@ -115,7 +116,10 @@ class HandlingBalance(Family):
                   domain=POSITIVE),
     )
     outputs = (
-        Output("understeer_gradient", "rad*s^2/m", "K = m (C_r l_r - C_f l_f) / (L C_f C_r)"),
+        Output("understeer_gradient", "rad*s^2/m", "K = m (C_r l_r - C_f l_f) / (L C_f C_r)",
+               limit=EngineeringLimit(lower=0.0, why="an oversteering car (K < 0) is unstable above its "
+                                      "critical speed sqrt(L / |K|)",
+                                      source="Gillespie (1992), Fundamentals of Vehicle Dynamics, ch. 6")),
         Output("understeer_gradient_per_g", "rad", "K g: steer per g of lateral acceleration (write a "
                "limit as '1 deg')"),
         Output("understeer_error", "", "((K - K_target) / K_target)²"),
@@ -129,7 +133,10 @@ class HandlingBalance(Family):
         Output("front_axle_limit", "m/s^2", "lateral acceleration at which the front axle saturates"),
         Output("rear_axle_limit", "m/s^2", "lateral acceleration at which the rear axle saturates"),
         Output("limit_balance", "", "(rear_axle_limit - front_axle_limit) / g: > 0 the front saturates first "
-               "(limit understeer, stable), < 0 the rear (a spin)"),
+               "(limit understeer, stable), < 0 the rear (a spin)",
+               limit=EngineeringLimit(lower=0.0, why="the rear axle saturates first: limit oversteer, "
+                                      "the car spins at the limit instead of running wide",
+                                      source="Milliken & Milliken (1995), Race Car Vehicle Dynamics, SAE")),
         Output("static_front_share", "", "static front-axle load / weight, l_r / L"),
         Output("load_transfer_front_share", "", "front share of the lateral load transfer, "
                "T_f / (T_f + T_r)"),

@@ -15,7 +15,17 @@ import numpy as np
 from workbench.figures import LinePlot, curves_of
 from workbench.models import quarter_car, ride, road
 from workbench.models.vehicle import GRAVITY
-from workbench.problems.base import POSITIVE, DomainCheck, Family, Output, Parameter, Problem
+from workbench.problems.base import (
+    POSITIVE,
+    RIDE_FREQUENCY_LIMIT,
+    STATIC_DEFLECTION_LIMIT,
+    TYRE_LOAD_RATIO_LIMIT,
+    DomainCheck,
+    Family,
+    Output,
+    Parameter,
+    Problem,
+)
 
 
 class QuarterCarRide(Family):
@@ -38,10 +48,12 @@ class QuarterCarRide(Family):
         Output("travel_rms", "m", "RMS suspension travel (deflection)"),
         Output("travel_3sigma", "m", "3 x RMS suspension travel, compared with the rattle space"),
         Output("tyre_load_rms", "N", "RMS dynamic tyre load"),
-        Output("tyre_load_ratio", "", "RMS dynamic tyre load / static wheel load"),
-        Output("body_frequency", "Hz", "body-bounce natural frequency, Eq. 3.90"),
+        Output("tyre_load_ratio", "", "RMS dynamic tyre load / static wheel load",
+               limit=TYRE_LOAD_RATIO_LIMIT),
+        Output("body_frequency", "Hz", "body-bounce natural frequency, Eq. 3.90", limit=RIDE_FREQUENCY_LIMIT),
         Output("wheel_frequency", "Hz", "wheel-hop natural frequency, Eq. 3.90"),
-        Output("static_deflection", "m", "static spring deflection under the sprung weight"),
+        Output("static_deflection", "m", "static spring deflection under the sprung weight",
+               limit=STATIC_DEFLECTION_LIMIT),
     )
 
     def model(self, values: Mapping[str, Any]) -> dict[str, Any]:

@@ -31,6 +31,7 @@ from workbench.problems import speed_sweep
 from workbench.problems.base import (
     NON_NEGATIVE,
     POSITIVE,
+    TYRE_LOAD_RATIO_LIMIT,
     Domain,
     Family,
     Output,
@@ -96,7 +97,8 @@ class RegenerativeSuspension(Family):
         Output("accel_wk_rms_worst", "m/s^2", "ISO 2631-1 Wk-weighted RMS body acceleration at the "
                "fastest speed"),
         Output("travel_3sigma_worst", "m", "3 x RMS suspension travel at the fastest speed"),
-        Output("tyre_load_ratio_worst", "", "RMS dynamic tyre load / static wheel load at the fastest speed"),
+        Output("tyre_load_ratio_worst", "", "RMS dynamic tyre load / static wheel load at the fastest speed",
+               limit=TYRE_LOAD_RATIO_LIMIT),
         Output("rotor_speed_3sigma_worst", "rad/s", "3 x RMS rotor speed r σ_v at the fastest speed"),
         Output("current_rms_worst", "A", "RMS coil current k_e r σ_v / (R_c + R_L) at the fastest speed"),
     )

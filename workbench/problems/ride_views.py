@@ -7,7 +7,8 @@ any state space driven by its wheels' road elevations (m) or road velocities (m/
 metre of elevation is ``H(jω)`` (elevation inputs) or ``jω H(jω)`` (velocity inputs).
 
 - **Transmissibility** of a road pattern ``p`` (the elevation at each wheel per unit of the pattern):
-  ``|h(jω) p|`` with ``h`` the output's row. The patterns (:func:`road_patterns`) are *heave*, the same
+  ``|h(jω) p|`` with ``h`` the output's row; of a closed loop (:func:`views`) the complex ``h(jω) p``
+  too, drawn as a Bode diagram. The patterns (:func:`road_patterns`) are *heave*, the same
   elevation ``r`` under every wheel (``|z̈ / r|``), *pitch*, ``r_front = −θ_r L/2`` and ``r_rear = +θ_r
   L/2`` (``θ_r = (r_rear − r_front) / L``, nose-down like the body's ``θ``; ``|θ̈ / θ_r|``), and for four
   wheels *roll*, ``r = ±φ_r t`` left and right at each axle of half track ``t`` (``φ_r = (r_left −
@@ -27,7 +28,7 @@ from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
-from workbench.figures import LinePlot, curves_of
+from workbench.figures import BodePlot, LinePlot, curves_of
 from workbench.models import iso2631, spectral
 
 if TYPE_CHECKING:
@@ -35,7 +36,7 @@ if TYPE_CHECKING:
     from workbench.result import ControllerRecord
 
 __all__ = ["FREQ", "PATTERNS", "ElevationCsd", "RideViews", "RoadLoop", "closed_loop", "iso_weighted",
-           "plots", "psd", "road_patterns", "transmissibilities", "views"]
+           "pattern_responses", "plots", "psd", "road_patterns", "transmissibilities", "views"]
 
 #: The views' frequency grid (Hz): 400 points, log-spaced over 0.1–50 Hz.
 FREQ = np.logspace(np.log10(0.1), np.log10(50.0), 400)
@@ -111,13 +112,19 @@ def road_patterns(wheelbase: float, half_tracks: tuple[float, float] | None = No
             "roll": np.array([tf, -tf, tr, -tr])}
 
 
-def transmissibilities(loop: RoadLoop, outputs: Mapping[str, str], patterns: Mapping[str, np.ndarray],
-                       freq: np.ndarray) -> dict[str, np.ndarray]:
-    """``|h(jω) p|`` on ``freq`` (Hz) for each pattern name to output ``outputs`` (e.g. ``{"heave":
-    "heave_accel"}``) with the pattern ``patterns[name]``."""
+def pattern_responses(loop: RoadLoop, outputs: Mapping[str, str], patterns: Mapping[str, np.ndarray],
+                      freq: np.ndarray) -> dict[str, np.ndarray]:
+    """The complex ``h(jω) p`` on ``freq`` (Hz) for each pattern name to output ``outputs`` (e.g.
+    ``{"heave": "heave_accel"}``) with the pattern ``patterns[name]``."""
     names = list(outputs)
     H = loop.elevation_response([outputs[n] for n in names], freq)
-    return {n: np.abs(H[:, i, :] @ np.asarray(patterns[n], dtype=float)) for i, n in enumerate(names)}
+    return {n: H[:, i, :] @ np.asarray(patterns[n], dtype=float) for i, n in enumerate(names)}
+
+
+def transmissibilities(loop: RoadLoop, outputs: Mapping[str, str], patterns: Mapping[str, np.ndarray],
+                       freq: np.ndarray) -> dict[str, np.ndarray]:
+    """``|h(jω) p|`` of :func:`pattern_responses`."""
+    return {n: np.abs(h) for n, h in pattern_responses(loop, outputs, patterns, freq).items()}
 
 
 def psd(loop: RoadLoop, output: str, elevation_csd: ElevationCsd, freq: np.ndarray) -> np.ndarray:
@@ -142,53 +149,64 @@ def iso_weighted(spectrum: np.ndarray, freq: np.ndarray, weighting: str = "Wk") 
 @dataclass(frozen=True, eq=False)
 class RideViews:
     """One design's views on ``freq`` (Hz) of a car on ``wheels`` wheels: the vertical seat acceleration
-    PSD, unweighted (``seat``) and Wk-weighted (``seat_wk``), ((m/s²)²/Hz), and the transmissibility of
-    each pattern (1/s²)."""
+    PSD, unweighted (``seat``) and Wk-weighted (``seat_wk``), ((m/s²)²/Hz), the transmissibility of
+    each pattern (1/s²) and, when known, its complex response ``h(jω) p`` (1/s²; None: magnitudes only)."""
 
     freq: np.ndarray
     wheels: int
     seat: np.ndarray
     seat_wk: np.ndarray
     transmissibility: Mapping[str, np.ndarray]
+    response: Mapping[str, np.ndarray] | None = None
 
 
 def views(loop: RoadLoop, seat: str, body: Mapping[str, str], patterns: Mapping[str, np.ndarray],
           elevation_csd: ElevationCsd, freq: np.ndarray = FREQ) -> RideViews:
     """The :class:`RideViews` of ``loop``: the PSD of its output ``seat`` on the road ``elevation_csd``
-    (Wk-weighted, ISO 2631-1 vertical seated), the transmissibility of each pattern to its body
-    acceleration ``body[pattern]``."""
+    (Wk-weighted, ISO 2631-1 vertical seated), the complex response and transmissibility of each pattern
+    to its body acceleration ``body[pattern]``."""
     seat_psd = psd(loop, seat, elevation_csd, freq)
+    response = pattern_responses(loop, body, patterns, freq)
+    magnitude = {n: np.abs(h) for n, h in response.items()}
     return RideViews(np.asarray(freq, dtype=float), loop.B.shape[1], seat_psd,
-                     iso_weighted(seat_psd, freq, "Wk"), transmissibilities(loop, body, patterns, freq))
+                     iso_weighted(seat_psd, freq, "Wk"), magnitude, response)
 
 
-_TRANSMISSIBILITY = {
-    "heave": ("Heave transmissibility |z̈ / r|, the same road elevation under {wheels}", "|z̈ / r| (1/s²)"),
-    "pitch": ("Pitch transmissibility |θ̈ / θ_r|, road pitch θ_r = (r_rear − r_front) / L",
-              "|θ̈ / θ_r| (1/s²)"),
-    "roll": ("Roll transmissibility |φ̈ / φ_r|, road roll φ_r = (r_left − r_right) / track, both axles",
-             "|φ̈ / φ_r| (1/s²)"),
+_TRANSMISSIBILITY = {  # pattern: (name, ratio, what the pattern is)
+    "heave": ("Heave", "z̈ / r", "the same road elevation under {wheels}"),
+    "pitch": ("Pitch", "θ̈ / θ_r", "road pitch θ_r = (r_rear − r_front) / L"),
+    "roll": ("Roll", "φ̈ / φ_r", "road roll φ_r = (r_left − r_right) / track, both axles"),
 }
 
 
 def plots(designs: Mapping[str, RideViews], road: str, *, unweighted: bool = True, note: str = "",
-          colors: Mapping[str, str] | None = None) -> list[LinePlot]:
+          colors: Mapping[str, str] | None = None) -> list[LinePlot | BodePlot]:
     """The figures of the designs' views (all on one ``freq`` and car): the Wk-weighted seat PSD on
     ``road`` (e.g. ``"at 20 m/s"``), the unweighted one if ``unweighted``, then one transmissibility per
-    pattern; ``note`` ends every caption."""
+    pattern: a Bode diagram over ω = 2π f (rad/s) when the views have their complex responses, else the
+    magnitude over f; ``note`` ends every caption."""
     first = next(iter(designs.values()))
     freq = first.freq
     wheels = "all four wheels" if first.wheels == 4 else "both wheels"
     psd_axes = {"xlabel": "frequency (Hz)", "ylabel": "PSD ((m/s²)²/Hz)", "colors": colors}
-    out = [LinePlot(f"Wk-weighted vertical seat acceleration PSD {road} (ISO 2631-1){note}",
-                    curves_of(freq, {d: v.seat_wk for d, v in designs.items()}), **psd_axes)]
+    out: list[LinePlot | BodePlot] = [
+        LinePlot(f"Wk-weighted vertical seat acceleration PSD {road} (ISO 2631-1){note}",
+                 curves_of(freq, {d: v.seat_wk for d, v in designs.items()}), **psd_axes)]
     if unweighted:
         out.append(LinePlot(f"Unweighted vertical seat acceleration PSD {road}{note}",
                             curves_of(freq, {d: v.seat for d, v in designs.items()}), **psd_axes))
     for name in PATTERNS:
-        if name in first.transmissibility:
-            caption, ylabel = _TRANSMISSIBILITY[name]
-            out.append(LinePlot(caption.format(wheels=wheels) + note,
+        if name not in first.transmissibility:
+            continue
+        title, ratio, pattern = _TRANSMISSIBILITY[name]
+        pattern = pattern.format(wheels=wheels)
+        if first.response is not None:
+            out.append(BodePlot(f"{title} transmissibility {ratio}, {pattern}: magnitude and phase over "
+                                f"ω = 2π f{note}", 2 * np.pi * freq,
+                                {d: v.response[name] for d, v in designs.items()}, unit="s⁻²",
+                                colors=colors))
+        else:
+            out.append(LinePlot(f"{title} transmissibility |{ratio}|, {pattern}{note}",
                                 curves_of(freq, {d: v.transmissibility[name] for d, v in designs.items()}),
-                                xlabel="frequency (Hz)", ylabel=ylabel, colors=colors))
+                                xlabel="frequency (Hz)", ylabel=f"|{ratio}| (1/s²)", colors=colors))
     return out

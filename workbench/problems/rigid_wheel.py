@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from workbench.figures import ContourPlot, Curve, Figure, LinePlot, series_style
 from workbench.models import backend as bk
 from workbench.models import soils, terrain, wheel
 from workbench.models.vehicle import GRAVITY
@@ -27,6 +28,7 @@ from workbench.problems.base import (
     Family,
     Output,
     Parameter,
+    Problem,
 )
 
 
@@ -101,6 +103,171 @@ class RigidWheel(Family):
                       lambda i: f"no sinkage below {wheel.MAX_SINKAGE_RATIO:g} r carries load "
                                 f"{load[i]:g} N (capacity {cap[i]:.4g} N): the wheel sinks to its axle")
         return check.result()
+
+    def figures(self, problem: Problem, x_best: Mapping[str, float]) -> list[Figure]:
+        """Tractive efficiency and the forces over slip at the design ``x_best`` (and the baseline's,
+        when the spec has one), each design's own slip marked; then the objective over the plane of
+        pairs of decision variables (:func:`design_space_contours`)."""
+        if not x_best:
+            return []
+        designs = {"optimum": dict(x_best)}
+        if (baseline := problem.baseline()) is not None:
+            designs["baseline"] = baseline
+        slips = np.linspace(SLIP_CURVE[0], max(SLIP_CURVE[1], _upper(problem, "slip")), SLIP_POINTS)
+        curves, own = self.slip_sweep(problem, designs, slips)
+        percent = 100 * slips
+        colors = {f"{name} design": series_style(name).color for name in designs}
+        efficiency = {f"{name} design": Curve(percent, 100 * np.where(out["drawbar_pull"] > 0,
+                                                                      out["tractive_efficiency"], np.nan))
+                      for name, out in curves.items()}
+        efficiency |= {name: Curve([100 * out["slip"]], [100 * out["tractive_efficiency"]], "highlight")
+                       for name, out in own.items()}
+        forces = {f"{label}, optimum design": Curve(percent, curves["optimum"][key] / 1e3)
+                  for key, label in _FORCES.items()}
+        if "baseline" in curves:
+            forces["drawbar pull, baseline design"] = Curve(percent, curves["baseline"]["drawbar_pull"] / 1e3)
+        limits = [limit for c in problem.constraints if c.name == "drawbar_pull"
+                  for limit in (c.lower, c.upper, c.equal) if limit is not None]
+        forces |= {f"drawbar pull limit {limit / 1e3:g} kN": Curve(percent[[0, -1]], [limit / 1e3] * 2,
+                                                                  "reference") for limit in limits}
+        forces |= {name: Curve([100 * out["slip"]], [out["drawbar_pull"] / 1e3], "highlight")
+                   for name, out in own.items()}
+        force_colors = {f"drawbar pull, {name} design": colors[f"{name} design"] for name in designs}
+        loads = " and ".join(f"the {name}'s load {out['load'] / 1e3:.4g} kN (its slip "
+                             f"{100 * out['slip']:.3g} % marked)" for name, out in own.items())
+        baseline_pull = ", and the baseline's drawbar pull" if "baseline" in own else ""
+        return [
+            LinePlot(f"Tractive efficiency DP r (1 - s) / T over slip at {loads}; drawn where the drawbar "
+                     "pull is positive (below, the wheel does not pull and the efficiency is negative). "
+                     "Wong–Reece model, Eq. 3.45–3.64.", efficiency, xlabel="slip s (%)",
+                     ylabel="tractive efficiency (%)", xscale="linear", yscale="linear", colors=colors),
+            LinePlot("Drawbar pull = gross thrust - motion resistance (Eq. 3.62) over slip at the optimum's "
+                     f"load{baseline_pull}; each design's slip marked.", forces, xlabel="slip s (%)",
+                     ylabel="force (kN)", xscale="linear", yscale="linear", colors=force_colors),
+            *design_space_contours(problem, x_best),
+        ]
+
+    def slip_sweep(self, problem: Problem, designs: Mapping[str, Mapping[str, float]], slips: np.ndarray
+                   ) -> tuple[dict[str, dict[str, np.ndarray]], dict[str, dict[str, float]]]:
+        """The model over ``slips`` at each design's other values, and at each design's own slip, in one
+        NumPy batch.
+
+        Parameters
+        ----------
+        problem
+            The problem whose fixed parameters hold; ``slip`` may be one of them or a variable.
+        designs
+            Name to decision-variable values (SI).
+        slips
+            ``(m,)`` slips in ``(0, 1)``.
+
+        Returns
+        -------
+        curves, at
+            Design to output to its ``(m,)`` values over ``slips``; design to output to its value at
+            the design's own slip. Both also hold ``"load"`` and ``"slip"``; NaN outside the model's
+            domain (:meth:`domain`).
+        """
+        m, k = len(slips), len(designs)
+        points = [{**problem.parameters, **d} for d in designs.values()]
+        n = k * (m + 1)  # each design's curve, then every design at its own slip
+        values: dict[str, Any] = dict(problem.parameters)
+        for name in {*problem.variable_names, "load", "slip"}:
+            at = np.array([float(p[name]) for p in points])
+            values[name] = np.r_[np.tile(slips, k) if name == "slip" else np.repeat(at, m), at]
+        with np.errstate(all="ignore"):
+            out = {key: np.broadcast_to(np.asarray(v, dtype=float), (n,))
+                   for key, v in self.model(values).items()}
+        outside = self.domain(values, n, out)[0] > 0
+        out = {key: np.where(outside, np.nan, v) for key, v in out.items()} | {
+            "load": values["load"], "slip": values["slip"]}
+        curves = {name: {key: v[i * m:(i + 1) * m] for key, v in out.items()}
+                  for i, name in enumerate(designs)}
+        at = {name: {key: float(v[k * m + i]) for key, v in out.items()} for i, name in enumerate(designs)}
+        return curves, at
+
+
+_FORCES = {"drawbar_pull": "drawbar pull", "gross_thrust": "gross thrust",
+           "motion_resistance": "motion resistance"}
+SLIP_CURVE = (0.01, 0.7)
+"""Slip range of the efficiency and force curves (widened to the slip variable's upper bound)."""
+SLIP_POINTS = 277
+"""Slip points of the curves: a step of 0.25 % over 1–70 %."""
+CONTOUR_POINTS = 60
+"""Grid points per decision variable of a design-space contour (60 × 60 model evaluations)."""
+
+_SHOWN = {"slip": (100.0, "%"), "tractive_efficiency": (100.0, "%"), "sinkage": (100.0, "cm"),
+          "shear_modulus": (100.0, "cm")}
+"""Quantities a figure shows in other units than SI: name to (factor, unit)."""
+_SHOWN_UNITS = {"N": (1e-3, "kN"), "N*m": (1e-3, "kN·m"), "rad": (180.0 / np.pi, "°")}
+_RELATION = {"<=": "≤", ">=": "≥", "==": "="}
+
+
+def _shown(name: str, unit: str) -> tuple[float, str]:
+    """(factor, unit) a figure shows the quantity ``name`` of SI unit ``unit`` in."""
+    return _SHOWN.get(name) or _SHOWN_UNITS.get(unit) or (1.0, unit or "1")
+
+
+def _upper(problem: Problem, name: str) -> float:
+    """The upper bound of decision variable ``name``, or -inf when it is not one."""
+    return next((v.upper for v in problem.variables if v.name == name), -np.inf)
+
+
+def _words(name: str) -> str:
+    return name.replace("_", " ")
+
+
+def design_space_contours(problem: Problem, x: Mapping[str, float]) -> list[ContourPlot]:
+    """The first objective over the plane of two decision variables, the others held at ``x``.
+
+    Every pair when there are at most three variables, else the first two the spec declares. Each plane
+    is a :data:`CONTOUR_POINTS` square grid over the two variables' bounds, evaluated in one batch by
+    :meth:`Problem.evaluate`: infeasible where a constraint is violated or the model refuses the point
+    (``Evaluation.feasible``), each constraint row's ``g = 0`` a boundary, ``x`` and the baseline
+    (projected onto the plane) marked.
+    """
+    if not problem.n_obj or problem.n_var < 2:
+        return []
+    n_var = problem.n_var
+    pairs = [(i, j) for i in range(n_var) for j in range(i + 1, n_var)] if n_var <= 3 else [(0, 1)]
+    objective = problem.objectives[0]
+    z_factor, z_unit = _shown(objective.name, problem.family.output(objective.name).unit)
+    baseline = problem.baseline()
+    ineq, eq = problem.constraint_rows()
+    centre = np.array([x[name] for name in problem.variable_names], dtype=float)
+    shape = (CONTOUR_POINTS, CONTOUR_POINTS)
+    plots = []
+    for i, j in pairs:
+        vi, vj = problem.variables[i], problem.variables[j]
+        gx = np.linspace(vi.lower, vi.upper, CONTOUR_POINTS)
+        gy = np.linspace(vj.lower, vj.upper, CONTOUR_POINTS)
+        X = np.tile(centre, (gx.size * gy.size, 1))
+        X[:, i] = np.tile(gx, gy.size)  # row-major: point j * n_x + i is node (row j, column i)
+        X[:, j] = np.repeat(gy, gx.size)
+        ev = problem.evaluate(X)
+        inside = (ev.domain <= 0).reshape(shape)
+        g_ineq, g_eq = problem.normalised_rows(ev.outputs)
+        boundaries = {}
+        for (c, kind, limit, _), (_, g) in zip([*ineq, *eq], [*g_ineq, *g_eq], strict=True):
+            factor, unit = _shown(c.name, problem.family.output(c.name).unit)
+            label = f"{_words(c.name)} {_RELATION[kind]} {limit * factor:.4g} {unit}"
+            boundaries[label] = np.where(inside, g.reshape(shape), np.nan)
+        family = problem.family
+        (fx, ux), (fy, uy) = (_shown(v.name, family.parameter(v.name).unit) for v in (vi, vj))
+        points = {"optimum": (x[vi.name] * fx, x[vj.name] * fy)}
+        if baseline is not None:
+            points["baseline"] = (baseline[vi.name] * fx, baseline[vj.name] * fy)
+        others = [name for k, name in enumerate(problem.variable_names) if k not in (i, j)]
+        held = f", {', '.join(others)} held at the optimum's" if others else ""
+        z = np.where(inside, ev.outputs[objective.name].reshape(shape), np.nan) * z_factor
+        plots.append(ContourPlot(
+            f"{_words(objective.name).capitalize()} ({objective.sense}imised) over {_words(vi.name)} and "
+            f"{_words(vj.name)}{held}: grey hatched where infeasible (a constraint violated or outside the "
+            "model's domain), the constraint boundaries as lines.", gx * fx, gy * fy, z,
+            ev.feasible.reshape(shape), xlabel=f"{_words(vi.name)} ({ux})",
+            ylabel=f"{_words(vj.name)} ({uy})", zlabel=f"{_words(objective.name)} ({z_unit})",
+            boundaries=boundaries, points=points))
+    return plots
 
 
 class SoilThrust(Family):

@@ -26,6 +26,7 @@ from workbench.problems.base import (
     POSITIVE,
     REAL,
     SLOPE,
+    STEERING_LOAD_LIMIT,
     DomainCheck,
     Family,
     Output,
@@ -94,7 +95,8 @@ class TractorBallast(Family):
     outputs = (
         Output("drawbar_pull", "N", "largest drawbar pull the soil carries (Mohr–Coulomb on the rear "
                "wheels)"),
-        Output("front_load_ratio", "", "front-axle load / total weight normal to the ground, at that pull"),
+        Output("front_load_ratio", "", "front-axle load / total weight normal to the ground, at that pull",
+               limit=STEERING_LOAD_LIMIT),
         Output("front_axle_load", "N", "front-axle load at that pull (Eq. 3.7)"),
         Output("rear_axle_load", "N", "rear-axle load at that pull"),
         Output("limit_drawbar_pull", "N", "pull at which the front axle lifts (overturn limit, Eq. 3.7)"),

@@ -24,6 +24,7 @@ from __future__ import annotations
 import io
 import itertools
 import math
+import re
 from collections.abc import Mapping, Sequence
 from functools import lru_cache
 
@@ -33,10 +34,11 @@ from markupsafe import escape
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_svg import FigureCanvasSVG
 from matplotlib.figure import Figure
-from matplotlib.ticker import Formatter
+from matplotlib.lines import Line2D
+from matplotlib.ticker import Formatter, MaxNLocator
 
+from workbench.figures import BodePlot, ContourPlot, LinePlot, MatrixTable, SeriesStyle, series_styles
 from workbench.figures import Figure as FigureData
-from workbench.figures import LinePlot, MatrixTable, SeriesStyle, series_styles
 from workbench.report.formatting import _SUPERSCRIPT, format_number
 from workbench.report.statistics import RTOL, best_so_far
 
@@ -91,7 +93,12 @@ class _TickFormatter(Formatter):
             return scientific, None
         step = float(np.min(np.diff(ticks)))
         scale = 10.0 ** math.floor(math.log10(nonzero.max())) if scientific else 1.0
-        return scientific, max(0, -math.floor(math.log10(step / scale) + 1e-9))
+        scaled = ticks / scale
+        decimals = max(0, -math.floor(math.log10(step / scale) + 1e-9))
+        while decimals < 12 and not np.allclose(np.round(scaled, decimals), scaled, rtol=0,
+                                                atol=1e-9 * step / scale):
+            decimals += 1  # a step of 2.5 or 0.25 needs one digit more than its decade: 7.5, not 8
+        return scientific, decimals
 
     def __call__(self, x: float, pos: int | None = None) -> str:
         if self.minor:
@@ -134,10 +141,79 @@ def _to_svg(fig: Figure) -> str:
     FigureCanvasSVG(fig)
     fig.get_layout_engine().execute(fig)
     fig.set_layout_engine(None)
+    return _svg_text(fig)
+
+
+def _svg_text(fig: Figure) -> str:
+    """``savefig`` to SVG text from ``<svg`` on, each marker point of a :func:`_titled` artist given
+    its ``<title>`` (at most :data:`MAX_TITLED_POINTS` per figure)."""
+    titles = _point_titles(fig)
     buf = io.StringIO()
     fig.savefig(buf, format="svg", metadata={"Date": None})
     text = buf.getvalue()
-    return text[text.index("<svg"):].strip()
+    return _insert_titles(text[text.index("<svg"):].strip(), titles)
+
+
+MAX_TITLED_POINTS = 400  # hover titles per figure: about 80 bytes each
+_TITLED = "workbench-points:"  # gid prefix of an artist whose marker points get hover titles
+_G_TAG = re.compile(r"<g\b[^>]*>|</g>")
+_USE = re.compile(r"<use\b[^>]*/>")
+
+
+def _titled(lines: Sequence[Line2D], series: str) -> None:
+    """Give every marker point of ``lines`` (what ``Axes.plot`` returns) a hover title in the SVG:
+    ``series``, then each axis label with the point's coordinate, written like the report's numbers."""
+    for line in lines:
+        line.set_gid(_TITLED + series)
+
+
+def _point_titles(fig: Figure) -> dict[str, list[str]]:
+    """The titles of the marker points of ``fig``'s :func:`_titled` artists, by the group id each
+    artist is given for the SVG (renamed to ``points-<n>``): one per finite point, in data order, as
+    matplotlib writes the markers; legend entries first, then unlabelled artists (faint runs), until
+    :data:`MAX_TITLED_POINTS` are titled."""
+    lines = [line for ax in fig.axes for line in ax.get_lines()
+             if (line.get_gid() or "").startswith(_TITLED)]
+    lines.sort(key=lambda line: line.get_label().startswith("_"))  # stable: drawing order within
+    titles: dict[str, list[str]] = {}
+    room = MAX_TITLED_POINTS
+    for k, line in enumerate(lines):
+        series = line.get_gid().removeprefix(_TITLED)
+        x, y = (np.asarray(v, dtype=float) for v in (line.get_xdata(), line.get_ydata()))
+        finite = np.isfinite(x) & np.isfinite(y)
+        xlabel, ylabel = line.axes.get_xlabel(), line.axes.get_ylabel()
+        line.set_gid(f"points-{k}")
+        titles[f"points-{k}"] = [f"{series}\n{_coordinate(xlabel, a)}\n{_coordinate(ylabel, b)}"
+                                 for a, b in zip(x[finite][:room], y[finite][:room])]
+        room -= len(titles[f"points-{k}"])
+    return titles
+
+
+def _coordinate(label: str, value: float) -> str:
+    return f"{label} = {format_number(value)}" if label else format_number(value)
+
+
+def _insert_titles(svg: str, titles: Mapping[str, Sequence[str]]) -> str:
+    """``svg`` with the ``k``-th ``<use>`` marker inside the group ``<g id="gid">`` given the
+    ``<title>`` ``titles[gid][k]`` (markers beyond the list keep none)."""
+    for gid, texts in titles.items():
+        start = svg.index(f'<g id="{gid}">')
+        depth = 0
+        for tag in _G_TAG.finditer(svg, start):
+            depth += 0 if tag.group().endswith("/>") else -1 if tag.group() == "</g>" else 1
+            if depth == 0:
+                break
+        svg = svg[:start] + _title_uses(svg[start:tag.end()], texts) + svg[tag.end():]
+    return svg
+
+
+def _title_uses(group: str, texts: Sequence[str]) -> str:
+    """``group`` with its first ``len(texts)`` ``<use .../>`` markers given those titles, in order."""
+    pieces, last = [], 0
+    for use, text in zip(_USE.finditer(group), texts):
+        pieces += [group[last:use.start()], f"{use.group()[:-2]}><title>{escape(text)}</title></use>"]
+        last = use.end()
+    return "".join(pieces) + group[last:]
 
 
 def _format_ticks(fig: Figure) -> None:
@@ -179,7 +255,8 @@ def line_plot_svg(plot: LinePlot) -> str:
     """Draw a :class:`~workbench.figures.LinePlot` (its caption is the page's, not drawn).
 
     Each curve is drawn by its style: ``"line"`` joined (subsampled to
-    :data:`MAX_POINTS`), ``"markers"`` as coloured markers only, ``"reference"``
+    :data:`MAX_POINTS`), ``"dashed"`` joined by a dashed line of its colour,
+    ``"markers"`` as coloured markers only, ``"reference"``
     as a thin dashed grey line, ``"highlight"`` as black markers of a different
     shape each, on top. Lines and markers take ``plot.colors``, else the colour
     cycle in order.
@@ -190,18 +267,22 @@ def line_plot_svg(plot: LinePlot) -> str:
         The ``<svg>`` element.
     """
     fig, ax = _figure()
-    cmap = _colors({k: c for k, c in plot.curves.items() if c.style in ("line", "markers")}, plot.colors)
+    cmap = _colors({k: c for k, c in plot.curves.items() if c.style in ("line", "dashed", "markers")},
+                   plot.colors)
     shapes = itertools.cycle(_HIGHLIGHT_MARKERS)
     for label, curve in plot.curves.items():
         if curve.style == "line":
             ax.plot(*_subsample(curve.x, curve.y), label=label, linewidth=1.4, color=cmap[label])
+        elif curve.style == "dashed":
+            ax.plot(*_subsample(curve.x, curve.y), "--", label=label, linewidth=1.2, color=cmap[label])
         elif curve.style == "markers":
-            ax.plot(curve.x, curve.y, "o", label=label, markersize=4, color=cmap[label], linestyle="none")
+            _titled(ax.plot(curve.x, curve.y, "o", label=label, markersize=4, color=cmap[label],
+                            linestyle="none"), label)
         elif curve.style == "reference":
             ax.plot(*_subsample(curve.x, curve.y), "--", label=label, linewidth=0.9, color=_REFERENCE_COLOR)
         else:
-            ax.plot(curve.x, curve.y, next(shapes), color="black", markersize=6, label=label, zorder=5,
-                    linestyle="none")
+            _titled(ax.plot(curve.x, curve.y, next(shapes), color="black", markersize=6, label=label,
+                            zorder=5, linestyle="none"), label)
     ax.set_xscale(plot.xscale)
     ax.set_yscale(plot.yscale)
     if plot.equal_aspect:
@@ -225,7 +306,118 @@ def matrix_table_html(table: MatrixTable) -> str:
             f"<tbody>{body}</tbody></table></div>")
 
 
-_DRAW = {LinePlot: line_plot_svg, MatrixTable: matrix_table_html}
+_INFEASIBLE = {"facecolor": "#c8c8c8", "hatch": "//", "alpha": 0.85}  # grey, hatched: no colour map has it
+_CONTOUR_LEVELS = 14
+_PATH = re.compile(r' d="[^"]*"')
+_DECIMALS = re.compile(r"(\d\.\d\d)\d+")
+_BOUNDARY_STYLES = ("-", "--", "-.", ":")
+
+
+@_styled
+def contour_svg(plot: ContourPlot) -> str:
+    """Draw a :class:`~workbench.figures.ContourPlot` (its caption is the page's, not drawn).
+
+    Filled contours of ``z`` with a colour bar labelled ``zlabel``, the levels spanning the feasible
+    values (values beyond them take the end colours); the points outside ``feasible``
+    grey and hatched on top of them; each boundary's zero level a black line (a different line style
+    each, listed in the legend only where it crosses the plane); the marked points black with a white
+    edge, a different shape each. The legend sits outside the axes.
+
+    Returns
+    -------
+    str
+        The ``<svg>`` element.
+    """
+    fig, ax = _figure()
+    z = np.ma.masked_invalid(plot.z)
+    if z.count():
+        # the levels span the feasible values; values beyond them take the end colours (extend)
+        shown = z[plot.feasible] if plot.feasible.any() else z.compressed()
+        lo, hi = float(shown.min()), float(shown.max())
+        hi = hi if hi > lo else lo + max(abs(lo), 1.0) * 1e-9  # a flat z still needs two levels
+        levels = MaxNLocator(_CONTOUR_LEVELS).tick_values(lo, hi)
+        filled = ax.contourf(plot.x, plot.y, z, levels=levels, cmap="viridis", extend="both")
+        fig.colorbar(filled, ax=ax).set_label(plot.zlabel)
+    infeasible = ~plot.feasible
+    if infeasible.any():
+        with matplotlib.rc_context({"hatch.color": "#555555", "hatch.linewidth": 0.6}):
+            ax.contourf(plot.x, plot.y, infeasible.astype(float), levels=[0.5, 1.5],
+                        colors=[_INFEASIBLE["facecolor"]], hatches=[_INFEASIBLE["hatch"]],
+                        alpha=_INFEASIBLE["alpha"])
+            ax.fill([], [], **_INFEASIBLE, edgecolor="#555555", linewidth=0.0, label="infeasible")
+    for style, (label, g) in zip(itertools.cycle(_BOUNDARY_STYLES), plot.boundaries.items()):
+        g = np.ma.masked_invalid(g)
+        if g.count() and g.min() < 0 < g.max():
+            ax.contour(plot.x, plot.y, g, levels=[0.0], colors="black", linewidths=1.2, linestyles=style)
+            ax.plot([], [], color="black", linewidth=1.2, linestyle=style, label=label)
+    for shape, (label, (px, py)) in zip(itertools.cycle(_HIGHLIGHT_MARKERS), plot.points.items()):
+        _titled(ax.plot(px, py, shape, color="black", markeredgecolor="white", markersize=7, zorder=5,
+                        label=label, linestyle="none"), label)
+    ax.set_xlim(plot.x[0], plot.x[-1])
+    ax.set_ylim(plot.y[0], plot.y[-1])
+    ax.set_xlabel(plot.xlabel)
+    ax.set_ylabel(plot.ylabel)
+    ax.grid(False)
+    _legend_or_note(ax, "nothing to draw")
+    # contour paths follow every grid cell: 1/100 pt in their coordinates halves the SVG
+    return _PATH.sub(lambda m: _DECIMALS.sub(r"\1", m.group()), _to_svg(fig))
+
+
+def bode_phase(h: np.ndarray, start: float | None = None) -> np.ndarray:
+    """The phase of ``h`` (rad), unwrapped over its finite points (NaN elsewhere), on the branch whose first
+    finite value lies within π of ``start`` (default: in ``(-π, π]``)."""
+    phase = np.full(h.shape, np.nan)
+    finite = np.isfinite(h) & (h != 0)
+    if finite.any():
+        phase[finite] = np.unwrap(np.angle(h[finite]))
+        if start is not None:
+            first = phase[finite][0]
+            phase -= 2 * np.pi * np.round((first - start) / (2 * np.pi))
+    return phase
+
+
+_PHASE_STEPS = [1, 1.5, 3, 4.5, 9, 10]  # phase ticks at multiples of 15°, 45°, 90°, 180° …
+
+
+@_styled
+def bode_svg(plot: BodePlot) -> str:
+    """Draw a :class:`~workbench.figures.BodePlot` (its caption is the page's, not drawn): magnitude
+    ``20 log10 |H|`` (dB) above, phase (°) below (:func:`bode_phase`; every curve on the branch of the
+    first one at the lowest frequency, so equal phases are drawn equal), sharing a log frequency axis,
+    the legend outside. Each curve takes its label's own line style (:func:`workbench.figures.series_styles`,
+    so two designs of one colour differ in line style) and ``plot.colors``, else its own colour.
+
+    Returns
+    -------
+    str
+        The ``<svg>`` element.
+    """
+    fig = Figure(figsize=(_SIZE[0], 4.8), layout="constrained")
+    ax_mag, ax_phase = fig.subplots(2, 1, sharex=True)
+    styles = _solver_styles(plot.curves, plot.colors)
+    start = None
+    for label, h in plot.curves.items():
+        with np.errstate(divide="ignore"):
+            db = 20 * np.log10(np.abs(h))
+        db[~np.isfinite(db)] = np.nan
+        phase = bode_phase(h, start)
+        if start is None and np.isfinite(phase).any():
+            start = float(phase[np.isfinite(phase)][0])
+        line = {"linewidth": 1.4, "color": styles[label].color, "linestyle": styles[label].linestyle}
+        ax_mag.plot(*_subsample(plot.omega, db), label=label, **line)
+        ax_phase.plot(*_subsample(plot.omega, np.degrees(phase)), **line)
+    ax_mag.set_xscale("log")
+    ax_phase.yaxis.set_major_locator(MaxNLocator(nbins=6, steps=_PHASE_STEPS))
+    ax_mag.tick_params(labelbottom=False)
+    ax_mag.set_ylabel(f"magnitude (dB re 1 {plot.unit})" if plot.unit else "magnitude (dB)")
+    ax_phase.set_ylabel("phase (°)")
+    ax_phase.set_xlabel("frequency (rad/s)")
+    _legend_or_note(ax_mag, "nothing to draw")
+    return _to_svg(fig)
+
+
+_DRAW = {LinePlot: line_plot_svg, MatrixTable: matrix_table_html, ContourPlot: contour_svg,
+         BodePlot: bode_svg}
 
 
 def figure_markup(figure: FigureData) -> str:
@@ -363,7 +555,8 @@ def convergence_svg(histories: Mapping[str, Sequence[Sequence[Sequence[float]]]]
         label = f"{solver} (median of {len(runs)})" if len(runs) > 1 else solver
         ax.step(grid[seen], med[seen], where="post", linewidth=1.5, label=label, color=style.color,
                 linestyle=style.linestyle)
-        ax.plot(grid[seen][-1], med[seen][-1], style.marker, markersize=4, color=style.color)
+        _titled(ax.plot(grid[seen][-1], med[seen][-1], style.marker, markersize=4, color=style.color),
+                label)
         if len(runs) > 1:
             ax.fill_between(grid[seen], q25[seen], q75[seen], step="post", alpha=0.2,
                             color=style.color, linewidth=0)
@@ -425,8 +618,8 @@ def pareto_svg(fronts: Mapping[str, Sequence[np.ndarray]], *, xlabel: str, ylabe
     for ax, (i, j) in zip(axes, pairs, strict=True):
         _draw_fronts(ax, fronts, i, j, best, reference, styles, joined=zlabel is None)
         if baseline is not None:
-            ax.plot(baseline[i], baseline[j], _BASELINE_MARKER, color="black", markersize=9, zorder=6,
-                    label="baseline", linestyle="none")
+            _titled(ax.plot(baseline[i], baseline[j], _BASELINE_MARKER, color="black", markersize=9,
+                            zorder=6, label="baseline", linestyle="none"), "baseline")
         ax.set_xlabel(labels[i])
         ax.set_ylabel(labels[j])
     if zlabel is None:
@@ -455,19 +648,25 @@ def _draw_fronts(ax: Axes, fronts: Mapping[str, Sequence[np.ndarray]], i: int, j
         for k, F in enumerate(runs):
             x, y = _subsample(F[:, i], F[:, j])
             if solver == reference and k == pick:
-                ax.plot(x, y, marker, linestyle="--" if joined else "none", color=color, markersize=4.5,
-                        linewidth=0.9, markerfacecolor="none", label=f"{solver} (reference)", zorder=2)
+                label = f"{solver} (reference)"
+                _titled(ax.plot(x, y, marker, linestyle="--" if joined else "none", color=color,
+                                markersize=4.5, linewidth=0.9, markerfacecolor="none", label=label,
+                                zorder=2), label)
             elif k == pick:
-                ax.plot(x, y, marker, linestyle="none", color=color, markersize=3.0, zorder=4,
-                        label=f"{solver} (best of {len(runs)})" if len(runs) > 1 else solver)
+                label = f"{solver} (best of {len(runs)})" if len(runs) > 1 else solver
+                _titled(ax.plot(x, y, marker, linestyle="none", color=color, markersize=3.0, zorder=4,
+                                label=label), label)
             else:
-                ax.plot(x, y, ".", color=color, markersize=2.5, alpha=0.4, zorder=3)
+                _titled(ax.plot(x, y, ".", color=color, markersize=2.5, alpha=0.4, zorder=3),
+                        f"{solver} (run {k + 1} of {len(runs)})")
 
 
 @_styled
 def ecdf_svg(curves: Mapping[str, Sequence[tuple[float, float]]], *, n_runs: Mapping[str, int],
-             xmax: float, colors: Mapping[str, str] | None = None) -> str:
-    """Runtime ECDFs: fraction of each solver's runs on target by N evaluations (log x).
+             xmax: float, colors: Mapping[str, str] | None = None,
+             ylabel: str = "fraction of runs on target") -> str:
+    """Runtime ECDFs: fraction of each solver's runs (or (run, target) pairs) on target by N
+    evaluations (log x).
 
     Parameters
     ----------
@@ -481,6 +680,8 @@ def ecdf_svg(curves: Mapping[str, Sequence[tuple[float, float]]], *, n_runs: Map
         Where the curves end: the largest evaluation count of the comparison.
     colors
         Solver name to matplotlib colour (as in :func:`convergence_svg`).
+    ylabel
+        What the fraction counts.
 
     Returns
     -------
@@ -502,13 +703,13 @@ def ecdf_svg(curves: Mapping[str, Sequence[tuple[float, float]]], *, n_runs: Map
         y = np.r_[0.0, frac, frac[-1]]
         ax.step(x, y, where="post", linewidth=1.5, color=style.color, linestyle=style.linestyle,
                 label=f"{solver} ({runs} runs)")
-        ax.plot(n, frac, style.marker, color=style.color, markersize=4, markerfacecolor="none",
-                linestyle="none")
+        _titled(ax.plot(n, frac, style.marker, color=style.color, markersize=4, markerfacecolor="none",
+                        linestyle="none"), f"{solver} ({runs} runs)")
     if curves:
         ax.set_xscale("log")
     ax.set_ylim(-0.02, 1.02)
     ax.set_xlabel("model evaluations")
-    ax.set_ylabel("fraction of runs on target")
+    ax.set_ylabel(ylabel)
     _legend_or_note(ax, "no run reached the target")
     return _to_svg(fig)
 

@@ -3,9 +3,11 @@
 The page is built from plain view dicts (this module) and jinja2 templates
 (``templates/``): ``run.html`` and ``comparison.html`` extend ``base.html`` and
 share the problem statement, solution and provenance macros of
-``macros.html``. Figures are inline SVG (:mod:`workbench.report.plots`), a
-family's drawn here from the data it returns (:mod:`workbench.figures`); the
-page needs no network, no JavaScript and no file beside it.
+``macros.html``; a comparison whose every run is a controller design is a design
+page (``design.html``, its view built by :mod:`workbench.report.designs`).
+Certificates are laid out by :mod:`workbench.report.certificates`. Figures are
+inline SVG (:mod:`workbench.report.plots`), a family's drawn here from the data
+it returns (:mod:`workbench.figures`); the page needs no network, no JavaScript and no file beside it.
 """
 
 from __future__ import annotations
@@ -24,9 +26,9 @@ from markupsafe import Markup
 from workbench import __version__
 from workbench.figures import Figure
 from workbench.problems.base import Problem
+from workbench.report import certificates, designs, statistics, verdict
 from workbench.report import provenance as environments
-from workbench.report import statistics, verdict
-from workbench.report.formatting import format_number, format_unit
+from workbench.report.formatting import data_value, display_unit, format_number, format_unit, scaled
 from workbench.report.plots import convergence_svg, ecdf_svg, figure_markup, pareto_svg
 from workbench.result import Result
 
@@ -100,8 +102,13 @@ def render_comparison(problem: Problem, results: Sequence[Result], out_dir: Path
     -------
     pathlib.Path
         The written ``index.html``.
+
+    When every run is a controller design (:func:`designs.is_design_study`), the page is a design
+    page (``design.html``, :func:`designs.design_page`) instead of the optimiser comparison.
     """
     presets = dict(presets or {})
+    if designs.is_design_study(results):
+        return _write(out_dir, _design_page(problem, results, presets, recipe))
     reference = next((name for name, p in presets.items()
                       if p.algorithm.rsplit(".", 1)[-1] == REFERENCE_ALGORITHM),
                      statistics.REFERENCE_SOLVER)
@@ -142,20 +149,19 @@ def problem_view(problem: Problem) -> dict[str, Any]:
         "name": problem.name, "title": _title(problem),
         "family": fam.name, "description": fam.description.rstrip("."),
         "equations": fam.equations.rstrip("."),
-        "variables": [{"name": v.name, "lower": v.lower, "upper": v.upper,
-                       "unit": v.unit or _unit(params, v.name),
-                       "baseline": v.baseline,
+        "variables": [{"name": v.name, **_shown(v.unit or _unit(params, v.name), lower=v.lower, upper=v.upper,
+                                                baseline=v.baseline),
                        "description": v.description or _describe(params, v.name)}
                       for v in problem.variables],
         "objectives": [{"name": o.name, "sense": "minimise" if o.sense == "min" else "maximise",
                         "unit": o.unit or _unit(outputs, o.name),
                         "description": o.description or _describe(outputs, o.name)}
                        for o in problem.objectives],
-        "constraints": [{"name": c.name, "limit": _limit(c.lower, c.upper, c.equal),
-                         "unit": c.unit or _unit(outputs, c.name),
+        "constraints": [{"name": c.name,
+                         **_limit(c.unit or _unit(outputs, c.name), c.lower, c.upper, c.equal),
                          "description": c.description or _describe(outputs, c.name)}
                         for c in problem.constraints],
-        "parameters": [{"name": name, "value": value, "unit": _unit(params, name),
+        "parameters": [{"name": name, **_shown(_unit(params, name), value=value),
                         "description": _describe(params, name)}
                        for name, value in problem.parameters.items()
                        if name not in variable_names],
@@ -176,20 +182,21 @@ def solution_view(problem: Problem, result: Result) -> dict[str, Any]:
     for v in problem.variables:
         value = result.x.get(v.name)
         at = verdict.at_bound(v, value)
-        variables.append({"name": v.name, "value": value, "unit": v.unit or _unit(params, v.name),
-                          "lower": v.lower,
-                          "upper": v.upper, "baseline": v.baseline, "at_bound": at})
-    objectives = [{"name": o.name, "value": result.objectives.get(o.name),
-                   "sense": o.sense, "unit": o.unit or _unit(outputs, o.name),
-                   "baseline": base.get(o.name)} for o in problem.objectives]
-    constraints = [{"name": name, "value": c.get("value"),
-                    "limit": _limit(c.get("lower"), c.get("upper"), c.get("equal")),
-                    "unit": c.get("unit") or _unit(outputs, name), "active": c.get("active"),
-                    "baseline": base.get(name)} for name, c in result.constraints.items()]
+        variables.append({"name": v.name, **_shown(v.unit or _unit(params, v.name), value=value,
+                                                   lower=v.lower, upper=v.upper, baseline=v.baseline),
+                          "at_bound": at})
+    objectives = [{"name": o.name, "sense": o.sense,
+                   **_shown(o.unit or _unit(outputs, o.name), value=result.objectives.get(o.name),
+                            baseline=base.get(o.name))} for o in problem.objectives]
+    constraints = [{"name": name, "active": c.get("active"),
+                    **_limit(c.get("unit") or _unit(outputs, name), c.get("lower"), c.get("upper"),
+                             c.get("equal")),
+                    **_shown(c.get("unit") or _unit(outputs, name), value=c.get("value"),
+                             baseline=base.get(name))} for name, c in result.constraints.items()]
     names = [*(o.name for o in fam.outputs if o.name in result.outputs),
              *(n for n in result.outputs if n not in outputs)]
-    model_outputs = [{"name": n, "value": result.outputs[n], "unit": _unit(outputs, n),
-                      "description": _describe(outputs, n), "baseline": base.get(n)}
+    model_outputs = [{"name": n, **_shown(_unit(outputs, n), value=result.outputs[n], baseline=base.get(n)),
+                      "description": _describe(outputs, n)}
                      for n in names]
     return {
         "solver": result.solver, "seed": result.seed, "status": result.status,
@@ -197,8 +204,7 @@ def solution_view(problem: Problem, result: Result) -> dict[str, Any]:
         "n_evaluations": result.n_evaluations, "wall_time_s": result.wall_time_s,
         "has_baseline": bool(base), "variables": variables, "objectives": objectives,
         "constraints": constraints, "outputs": model_outputs,
-        "certificate": [{"name": k, "value": v} for k, v in
-                        (result.certificate | (result.design.summary() if result.design else {})).items()],
+        "certificate": certificates.entries(result),
         "pareto": {"variables": problem.variable_names,
                    "objectives": [o.name for o in problem.objectives],
                    "points": [{"x": [p["x"].get(n) for n in problem.variable_names],
@@ -217,10 +223,14 @@ def location_view(problem: Problem, table: Sequence[Mapping[str, Any]],
     ``solvers``: one ``{"solver", "median", "iqr"}`` per solver.
     """
     params = {p.name: p for p in problem.family.parameters}
-    return [{"name": v.name, "unit": v.unit or _unit(params, v.name), "best": best.x.get(v.name),
-             "solvers": [{"solver": t["solver"], **t["x"][v.name]} for t in table
-                         if t["x"][v.name].get("median") is not None]}  # designs tune no variables
-            for v in problem.variables]
+    rows = []
+    for v in problem.variables:
+        unit, k = display_unit(v.unit or _unit(params, v.name))
+        rows.append({"name": v.name, "unit": unit, "best": scaled(best.x.get(v.name), k),
+                     "solvers": [{"solver": t["solver"], "median": scaled(t["x"][v.name]["median"], k),
+                                  "iqr": scaled(t["x"][v.name]["iqr"], k)} for t in table
+                                 if t["x"][v.name].get("median") is not None]})  # designs tune no variables
+    return rows
 
 
 def provenance_view(problem: Problem, results: Sequence[Result],
@@ -274,21 +284,21 @@ def _unit(items: Mapping[str, Any], name: str) -> str:
     return getattr(items.get(name), "unit", "")
 
 
+def _shown(unit: str, **values: Any) -> dict[str, Any]:
+    """``values`` (SI, in ``unit``) as the page shows them, with the shown ``unit``
+    (:func:`~workbench.report.formatting.display_unit`: angles in degrees)."""
+    shown, k = display_unit(unit)
+    return {"unit": shown, **{name: scaled(v, k) for name, v in values.items()}}
+
+
+def _limit(unit: str, lower: float | None, upper: float | None, equal: float | None) -> dict[str, Any]:
+    """A constraint's limit text and unit as the page shows them (angles in degrees)."""
+    shown, k = display_unit(unit)
+    return {"unit": shown, "limit": designs.limit_text(scaled(lower, k), scaled(upper, k), scaled(equal, k))}
+
+
 def _describe(items: Mapping[str, Any], name: str) -> str:
     return getattr(items.get(name), "description", "")
-
-
-def _limit(lower: float | None, upper: float | None, equal: float | None) -> str:
-    """``= a``, ``≤ b``, ``≥ a`` or ``a … b`` with formatted numbers."""
-    if equal is not None:
-        return f"= {format_number(equal)}"
-    if lower is not None and upper is not None:
-        return f"{format_number(lower)} … {format_number(upper)}"
-    if upper is not None:
-        return f"≤ {format_number(upper)}"
-    if lower is not None:
-        return f"≥ {format_number(lower)}"
-    return ""
 
 
 def _baseline_outputs(problem: Problem) -> dict[str, float]:
@@ -300,6 +310,19 @@ def _baseline_outputs(problem: Problem) -> dict[str, float]:
     if ev.domain[0] > 0:
         return {}
     return {k: float(v[0]) for k, v in ev.outputs.items()}
+
+
+def _design_page(problem: Problem, results: Sequence[Result], presets: Mapping[str, SolverPreset],
+                 recipe: Recipe | None) -> str:
+    """The HTML of a design study's page: its verdict, the transposed design table, the family's
+    design figures, per design its certificate and own history, and the provenance."""
+    section = problem.family.design_section(problem, results)
+    page = designs.design_page(problem, results, section, _baseline_outputs(problem))
+    return _template("design.html").render(
+        title=_title(problem), problem=problem_view(problem), page=page,
+        figures=_drawn(section.figures) if section else [],
+        section_title=section.title if section else "Designs compared",
+        provenance=provenance_view(problem, results, presets, recipe))
 
 
 def _design_section(problem: Problem, results: Sequence[Result]) -> dict[str, Any] | None:
@@ -365,13 +388,17 @@ def _gradient_solvers(results: Sequence[Result], presets: Mapping[str, SolverPre
 
 
 def _ecdf_figure(results: Sequence[Result], table: Sequence[Mapping[str, Any]]) -> tuple[str, Markup]:
-    """Runtime ECDF of evaluations to target, one curve per solver."""
+    """COCO's multi-target runtime ECDF (:func:`statistics.multi_target_ecdf`), one curve per solver."""
     xmax = max((r.n_evaluations for r in results), default=1)
-    caption = ("Runs on target by model evaluations: per solver, the fraction of its runs whose "
-               "best feasible value is within 10⁻⁴ (relative) of the best known value (empirical "
-               "cumulative distribution of evaluations to target; failed runs count as never)")
-    svg = ecdf_svg({t["solver"]: t["ecdf"] for t in table},
-                   n_runs={t["solver"]: t["n_runs"] for t in table}, xmax=xmax)
+    n = len(statistics.TARGET_RTOLS)
+    caption = (f"Targets reached by model evaluations, as COCO draws them: per solver, the fraction of its "
+               f"(run, target) pairs whose best feasible value has come within the target of the best known "
+               f"value, for {n} targets five per decade from 1 to 10⁻⁴ relative (the last is the success "
+               "tolerance; empirical cumulative distribution of evaluations to each target; failed runs "
+               "reach none)")
+    svg = ecdf_svg({t["solver"]: t["ecdf_targets"] for t in table},
+                   n_runs={t["solver"]: t["n_runs"] for t in table}, xmax=xmax,
+                   ylabel="fraction of (run, target) pairs reached")
     return caption, Markup(svg)
 
 
@@ -452,6 +479,7 @@ def _environment() -> jinja2.Environment:
         undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True)
     env.filters["num"] = format_number
     env.filters["unit"] = format_unit
+    env.filters["data_value"] = data_value
     return env
 
 

@@ -66,6 +66,10 @@ RTOL = 1e-4  # relative distance to the best known value that counts as success
 REFERENCE_SOLVER = "ipopt"  # the gradient ε-constraint sweep whose front is the HV reference
 REFERENCE_MARGIN = 1.1  # HV reference point, in ideal/nadir-normalised coordinates
 ALPHA = 0.05  # a rank-sum test is run only when some outcome of its sample sizes reaches this p
+TARGET_RTOLS = tuple(10.0 ** (-k / 5) for k in range(21))
+"""COCO's multi-target runtime ECDF targets (Hansen et al. 2021, *COCO: a platform for comparing continuous
+optimizers in a black-box setting*, Optim. Methods Softw. 36, sec. 5.2: 51 targets, five per decade), here as
+relative gaps to the best known value, five per decade from 1 down to the success tolerance :data:`RTOL`."""
 
 
 # ------------------------------------------------------------ single objective
@@ -137,6 +141,38 @@ def ecdf(evaluations: Sequence[float | None]) -> list[tuple[float, float]]:
     reached = np.sort([e for e in evaluations if e is not None])
     return [(float(n), float(np.searchsorted(reached, n, side="right") / len(evaluations)))
             for n in np.unique(reached)]
+
+
+def multi_target_ecdf(results: Sequence[Result], target: float, sense: str,
+                      rtols: Sequence[float] = TARGET_RTOLS) -> list[tuple[float, float]]:
+    """COCO's runtime ECDF over several targets: the fraction of (run, target) pairs reached by each
+    evaluation count.
+
+    Parameters
+    ----------
+    results
+        Every run of one solver; a run without a history reaches no target (it counts in the
+        denominator only).
+    target
+        The best known value.
+    sense
+        ``"min"`` or ``"max"``.
+    rtols
+        The targets, as relative gaps to ``target`` (:func:`within`).
+
+    Returns
+    -------
+    list of (float, float)
+        ``(n, fraction)`` at each evaluation count at which some pair is first reached; empty when no
+        run reached any target.
+    """
+    firsts = []
+    for r in results:
+        h = best_so_far(r.history, sense)
+        for rtol in rtols:
+            hits = [e for e, b in h if within(b, target, rtol)]
+            firsts.append(hits[0] if hits else None)
+    return ecdf(firsts)
 
 
 def rank_sum_p(values: Sequence[float], reference: Sequence[float]) -> float | None:
@@ -399,10 +435,12 @@ def certification(problem: Problem, results: Sequence[Result], gradient: Collect
         ``best_known`` and ``gradient`` / ``metaheuristic``: the best run of
         each kind as ``{"solver", "seed", "value", "kkt_residual"}`` (None
         when there is no run of that kind; for gradient runs, of those within
-        ``rtol`` of the best gradient value the one with the smallest
-        residual), and ``gap``: ``sign * (f_meta - f_grad) / |f_grad|``, the
-        relative gap of the best metaheuristic value to the best gradient
-        value (positive: the metaheuristic is worse; None without both), and
+        ``rtol`` of the best gradient value one of status ``optimal`` before
+        an ``acceptable`` or other one, then the one with the smallest
+        residual, as the report's best run is chosen), and ``gap``:
+        ``sign * (f_meta - f_grad) / |f_grad|``, the relative gap of the best
+        metaheuristic value to the best gradient value (positive: the
+        metaheuristic is worse; None without both), and
         ``certified``: the best gradient run is within ``rtol`` of the best
         known value.
     """
@@ -411,6 +449,7 @@ def certification(problem: Problem, results: Sequence[Result], gradient: Collect
         return None
     sign = problem.objectives[0].sign
     entries: dict[str, list[dict[str, Any]]] = {"gradient": [], "metaheuristic": []}
+    proven = {(r.solver, r.seed) for r in results if r.status == "optimal"}
     for r in results:
         value = objective_value(problem, r)
         if value is None:
@@ -425,7 +464,8 @@ def certification(problem: Problem, results: Sequence[Result], gradient: Collect
     if best["gradient"] is not None:  # of the gradient runs as good, the best certified
         top = best["gradient"]["value"]
         best["gradient"] = min((e for e in entries["gradient"] if within(e["value"], top, rtol)),
-                               key=lambda e: (e["kkt_residual"] is None, e["kkt_residual"] or 0.0))
+                               key=lambda e: ((e["solver"], e["seed"]) not in proven,
+                                              e["kkt_residual"] is None, e["kkt_residual"] or 0.0))
     grad, meta = best["gradient"], best["metaheuristic"]
     gap = None
     if grad is not None and meta is not None:
@@ -458,7 +498,8 @@ def comparison_table(problem: Problem, results: Sequence[Result], rtol: float = 
         Single objective rows add ``best``, ``median``, ``iqr``, ``worst`` (raw
         objective over feasible runs), ``success_rate`` (successes / runs) and
         ``median_evaluations_to_target`` (over successful runs), ``ecdf``
-        (:func:`ecdf` of evaluations to target over all runs), ``x`` (variable
+        (:func:`ecdf` of evaluations to target over all runs), ``ecdf_targets``
+        (:func:`multi_target_ecdf` over all runs), ``x`` (variable
         to ``{"median", "iqr"}`` of the final ``x`` of feasible runs),
         ``p_reference`` (the reference solver: the best median of
         :func:`tolerance_gaps`, ties within ``rtol`` to the higher success
@@ -474,6 +515,7 @@ def comparison_table(problem: Problem, results: Sequence[Result], rtol: float = 
         and ``gd_median``.
     """
     rows = run_table(problem, results, rtol, reference_solver)
+    target = best_known(problem, results) if problem.n_obj == 1 else None
     table = []
     for solver in dict.fromkeys(r["solver"] for r in rows):
         mine = [r for r in rows if r["solver"] == solver]
@@ -500,6 +542,9 @@ def comparison_table(problem: Problem, results: Sequence[Result], rtol: float = 
                          median_evaluations_to_target=_median(
                              [r["evaluations_to_target"] for r in mine]),
                          ecdf=ecdf([r["evaluations_to_target"] for r in mine]),
+                         ecdf_targets=multi_target_ecdf(
+                             [r for r, row in zip(results, rows) if row["solver"] == solver], target, sense)
+                         if target is not None else [],
                          x={v: _median_iqr([r.x[v] for r in finals if v in r.x])
                             for v in problem.variable_names})
         table.append(entry)

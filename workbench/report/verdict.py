@@ -8,9 +8,9 @@ variables and objective against the baseline, the active constraints and
 bounds, and warnings. For several objectives it lists each solver's front
 size, hypervolume gap and IGD to the reference ε-constraint front.
 
-Engineering limits that a spec may leave unbounded are data here
-(:data:`ENGINEERING_LIMITS`), keyed by output name: the families' ``Output``
-records (``workbench/problems/base.py``) have no field for them yet.
+Engineering limits are the families' own: an ``Output`` declares its
+:class:`~workbench.problems.base.EngineeringLimit` (``workbench/problems/base.py``),
+and the verdict flags the best design outside one that the spec does not bound.
 """
 
 from __future__ import annotations
@@ -23,8 +23,8 @@ import numpy as np
 
 from workbench.problems.base import Problem, Variable
 from workbench.report import statistics
-from workbench.report.formatting import format_number
-from workbench.result import Result
+from workbench.report.formatting import display_unit, format_number, scaled
+from workbench.result import IPOPT_ACCEPTABLE, Result
 from workbench.solvers.certificate import KKT_TOL
 
 BOUND_RTOL = 1e-6  # a variable this close (relative to its range) to a bound is "at bound"
@@ -35,30 +35,6 @@ NON_UNIQUE_SPREAD = 0.05
 # An "optimal" run this far (relative) from the best known value stopped at another optimum: 100 x the
 # success tolerance, so a run just outside the tolerance is not called a local optimum.
 FAR_RTOL = 100 * statistics.RTOL
-ACCEPTABLE = "Solved_To_Acceptable_Level"  # IPOPT's exit at its looser "acceptable" tolerances
-
-
-@dataclass(frozen=True)
-class EngineeringLimit:
-    """An upper limit on a model output that engineers would flag although the spec does not bound it."""
-
-    output: str
-    upper: float
-    unit: str
-    why: str
-
-
-ENGINEERING_LIMITS: tuple[EngineeringLimit, ...] = (
-    EngineeringLimit("static_deflection", 0.5, "m",
-                     "a body frequency of (1/2π)√(g/0.5 m) = 0.70 Hz, below the 1–1.5 Hz of road vehicles "
-                     "(Gillespie 1992, Fundamentals of Vehicle Dynamics, ch. 6), and no room to package"),
-    EngineeringLimit("tyre_load_ratio", 1.0, "",
-                     "an RMS dynamic tyre load above the static load: a Gaussian load leaves the ground "
-                     "about 16 % of the time"),
-    EngineeringLimit("tyre_load_ratio_worst", 1.0, "",
-                     "an RMS dynamic tyre load above the static load at a corner: a Gaussian load leaves "
-                     "the ground about 16 % of the time"),
-)
 
 
 @dataclass(frozen=True)
@@ -142,9 +118,8 @@ def at_bound(variable: Variable, value: float | None, rtol: float = BOUND_RTOL) 
 
 
 def acceptable_exit(result: Result) -> bool:
-    """Whether IPOPT stopped at its acceptable level (the certificate's ``ipopt.return_status``)."""
-    ipopt = result.certificate.get("ipopt")
-    return isinstance(ipopt, Mapping) and ipopt.get("return_status") == ACCEPTABLE
+    """Whether the run stopped at its solver's acceptable level (status ``acceptable``)."""
+    return result.status == "acceptable"
 
 
 def change_pct(value: float | None, baseline: float | None) -> float | None:
@@ -181,8 +156,7 @@ def verdict(problem: Problem, results: Sequence[Result], best: Result | None, *,
     warnings = [*_limit_warnings(problem, best)]
     params = {p.name: p.unit for p in problem.family.parameters}
     outputs = {o.name: o.unit for o in problem.family.outputs}
-    variables = [ValueLine(v.name, v.unit or params.get(v.name, ""), best.x.get(v.name), v.baseline,
-                           change_pct(best.x.get(v.name), v.baseline), at_bound(v, best.x.get(v.name)))
+    variables = [_variable_line(v, params.get(v.name, ""), best.x.get(v.name))
                  for v in problem.variables if v.name in best.x]
     bounds = [f"{v.name} at its {v.at_bound} bound ({format_number(v.value)})"
               for v in variables if v.at_bound]
@@ -204,6 +178,13 @@ def verdict(problem: Problem, results: Sequence[Result], best: Result | None, *,
 
 
 # ------------------------------------------------------------------- helpers
+def _variable_line(variable: Variable, unit: str, value: float | None) -> ValueLine:
+    """A variable at the optimum as the page shows it: angles in degrees (``formatting.display_unit``)."""
+    shown, k = display_unit(variable.unit or unit)
+    return ValueLine(variable.name, shown, scaled(value, k), scaled(variable.baseline, k),
+                     change_pct(value, variable.baseline), at_bound(variable, value))
+
+
 def _best_line(problem: Problem, best: Result, gradient: Collection[str]) -> BestLine:
     kkt = best.certificate.get("kkt_residual", best.certificate.get("kkt_residual_max"))
     kkt = float(kkt) if isinstance(kkt, int | float) and np.isfinite(kkt) else None
@@ -265,7 +246,7 @@ def _run_warnings(problem: Problem, results: Sequence[Result],
     if acceptable:
         who = ", ".join(sorted({f"{r.solver} seed {r.seed}" for r in acceptable}))
         out.append(Flag("acceptable-exit", f"{len(acceptable)} run{'s' if len(acceptable) != 1 else ''} "
-                           f"ended with IPOPT's {ACCEPTABLE} ({who}): converged only to IPOPT's looser "
+                           f"ended with IPOPT's {IPOPT_ACCEPTABLE} ({who}): converged only to IPOPT's looser "
                            "acceptable tolerances, not certified optimal."))
     far = [(r, row) for r, row in zip(results, runs)
            if r.status == "optimal" and row["feasible"] and target is not None
@@ -279,15 +260,20 @@ def _run_warnings(problem: Problem, results: Sequence[Result],
 
 
 def _limit_warnings(problem: Problem, best: Result) -> list[Flag]:
-    """Engineering limits the best run's outputs cross that the spec does not constrain."""
+    """Engineering limits (declared on the family's outputs) the best run crosses on an output the spec
+    does not constrain."""
     bounded = {c.name for c in problem.constraints}
     out = []
-    for limit in ENGINEERING_LIMITS:
-        value = best.outputs.get(limit.output)
-        if value is not None and limit.output not in bounded and value > limit.upper:
-            unit = f" {limit.unit}" if limit.unit else ""
-            out.append(Flag("engineering-limit",
-                               f"{limit.output} = {format_number(value)}{unit} exceeds "
-                               f"{format_number(limit.upper)}{unit}, which the spec does not bound: "
-                               f"{limit.why}."))
+    for o in problem.family.outputs:
+        if o.limit is None or o.name in bounded:
+            continue
+        value = best.outputs.get(o.name)
+        side = o.limit.crossed(value)
+        if side is None:
+            continue
+        unit = f" {o.unit}" if o.unit else ""
+        bound, verb = (o.limit.upper, "exceeds") if side == "above" else (o.limit.lower, "is below")
+        out.append(Flag("engineering-limit", f"{o.name} = {format_number(value)}{unit} {verb} "
+                                             f"{format_number(bound)}{unit}, which the spec does not bound: "
+                                             f"{o.limit.why} ({o.limit.source})."))
     return out

@@ -46,7 +46,7 @@ import casadi as ca
 import numpy as np
 
 from workbench.problems.base import Constraint, Family, Objective, Output, Parameter, Problem
-from workbench.result import Result
+from workbench.result import IPOPT_ACCEPTABLE, Result, Status
 from workbench.solvers.base import Option, SolverPreset, make_result, register, resolve_options
 from workbench.solvers.certificate import KKT_TOL, ipopt_report, kkt, symbolic_or_reason
 from workbench.solvers.history import Recorder, nondominated, violation
@@ -77,6 +77,7 @@ class LocalRun:
     message: str
     report: dict[str, Any] = field(default_factory=dict)  # solver's own certificate entries
     strict: bool = False  # proved a strict local minimiser (second-order sufficient conditions)
+    acceptable: bool = False  # converged only to the solver's looser "acceptable" tolerances (IPOPT)
 
 
 LocalSolver = Callable[[np.ndarray, int], LocalRun]  # (start in box units, budget left) -> run
@@ -122,10 +123,19 @@ def multistart(problem: Problem, starts: np.ndarray, local: LocalSolver, budget:
     return best
 
 
-def _converged(run: LocalRun, certificate: dict[str, Any]) -> bool:
-    """The local solver said so, or the KKT certificate proves a first-order point."""
+def _certified(run: LocalRun, certificate: dict[str, Any]) -> Status | None:
+    """What a local solve's final point is proved to be.
+
+    ``"acceptable"`` when the solver stopped at its looser acceptable tolerances (IPOPT's
+    ``Solved_To_Acceptable_Level``), even with a small KKT residual: it could not reach the
+    tolerance it was asked for, which points to a degenerate or flat optimum. ``"optimal"`` when it
+    converged, or the KKT certificate proves a first-order point (``kkt_residual <= KKT_TOL``). None
+    otherwise.
+    """
+    if run.acceptable:
+        return "acceptable"
     residual = certificate.get("kkt_residual")
-    return run.converged or (residual is not None and residual <= KKT_TOL)
+    return "optimal" if run.converged or (residual is not None and residual <= KKT_TOL) else None
 
 
 def _single(problem: Problem, preset: SolverPreset, seed: int, local: LocalSolver,
@@ -136,10 +146,11 @@ def _single(problem: Problem, preset: SolverPreset, seed: int, local: LocalSolve
     best = multistart(problem, starts, local, preset.budget, recorder)
     x = recorder.best_x
     certificate = {**kkt(problem, x), **best.report}
+    status: Status
     if not recorder.feasible:
         status = "infeasible"
-    elif _converged(best, certificate):
-        status = "optimal"
+    elif (proved := _certified(best, certificate)) is not None:
+        status = proved
     else:
         status = "budget" if best.out_of_budget else "feasible"
     message = "; ".join(m for m in (best.message, note) if m)
@@ -245,14 +256,15 @@ def ipopt_local(problem: Problem, tol: float, max_iter: int,
         report = ipopt_report(stats, uu, np.array(sol["lam_x"]), np.array(sol["g"]),
                               np.array(sol["lam_g"]), len(ineq))
         stopped = status == "User_Requested_Stop"
-        converged = status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+        acceptable = status == IPOPT_ACCEPTABLE
+        converged = acceptable or status == "Solve_Succeeded"
         strict = (second_order and exact and converged
                   and strict_minimum(solver, uu, np.array(sol["lam_x"]), np.array(sol["lam_g"]),
                                      len(ineq)))
         return LocalRun(uu, int(stats["n_call_nlp_f"]), converged=converged,
                         out_of_budget=stopped or status == "Maximum_Iterations_Exceeded",
                         message="IPOPT: evaluation budget used" if stopped else f"IPOPT: {status}",
-                        report={"ipopt": report}, strict=bool(strict))
+                        report={"ipopt": report}, strict=bool(strict), acceptable=acceptable)
 
     return local
 
@@ -461,9 +473,10 @@ def _front_result(problem: Problem, preset: SolverPreset, seed: int, total: Reco
     front = [found[i] for i in keep[np.argsort(F[keep, 0])]]  # make_result's order
     certificates = [kkt(p.subproblem, p.x) for p in front]
     residuals = [c.get("kkt_residual") for c in certificates]
-    if complete:
-        proved = all(_converged(p.run, c) for p, c in zip(front, certificates))
-        status = "optimal" if proved else "feasible"
+    status: Status
+    if complete:  # every point proved optimal: "optimal"; some only to acceptable tolerances: "acceptable"
+        proved = [_certified(p.run, c) for p, c in zip(front, certificates)]
+        status = "feasible" if None in proved else "acceptable" if "acceptable" in proved else "optimal"
     else:
         status = "budget" if total.n_eval >= preset.budget else "feasible"
     finite = [r for r in residuals if r is not None]

@@ -148,3 +148,98 @@ def test_a_synthesis_that_fails_numerically_is_a_failed_result_and_the_study_goe
     assert results["passive"].status == "feasible"
     open_loop = suspension_plant(0.5)[:3, :3]  # d → e with u = 0
     assert results["passive"].objectives["hinf_norm"] == pytest.approx(hinf_norm(open_loop).norm, rel=1e-9)
+
+
+# ------------------------------------------------------------ issue 12: the design page's figures
+@pytest.fixture(scope="module")
+def passive_and_hinf_section():
+    """The design section of the passive suspension and the balanced H∞ design (two runs, no CLI)."""
+    problem = load_spec(REPO / "problems" / "active_suspension_hinf.toml").build()
+    results = [solve(problem, load_preset(REPO / "solvers" / f"{name}.toml"), 0)
+               for name in ("passive", "hinf_balanced")]
+    return problem, results, problem.family.design_section(problem, results)
+
+
+def test_the_bode_diagrams_are_the_passive_quarter_car_transfer_functions(passive_and_hinf_section):
+    """Road → xb, sd, ab of the passive car by hand (Eq. 5.49 with u = 0): with Z = k_s + b_s s,
+    xb / r = Z k_t / D, sd / r = −m_b s² k_t / D, ab / r = s² xb / r, D = (m_b s² + Z)(m_w s² + Z + k_t) − Z²;
+    the figures' complex values and the phase the report draws (unwrapped) equal them."""
+    from workbench.figures import BodePlot
+    from workbench.problems.active_suspension.plant import QuarterCarParams
+    from workbench.report.plots import bode_phase
+
+    _, _, section = passive_and_hinf_section
+    bodes = [f for f in section.figures if isinstance(f, BodePlot)]
+    assert [b.caption.split(" of ")[0] for b in bodes] == ["Road r → body travel xb / r",
+                                                          "Road r → suspension deflection sd / r",
+                                                          "Road r → body acceleration ab / r"]
+    p = QuarterCarParams.reference()
+    s = 1j * bodes[0].omega
+    z = p.ks + p.bs * s
+    den = (p.mb * s ** 2 + z) * (p.mw * s ** 2 + z + p.kt) - z ** 2
+    xb = z * p.kt / den
+    for bode, h in zip(bodes, (xb, -p.mb * s ** 2 * p.kt / den, s ** 2 * xb), strict=True):
+        assert list(bode.curves) == ["passive", "hinf_balanced"]
+        # one linear solve per frequency of the 6-state loop (κ ≲ 1e5 over 0.1–300 rad/s): measured 1.5e-11
+        np.testing.assert_allclose(bode.curves["passive"], h, rtol=1e-9)
+        # the drawn phase is continuous (no ±360° jumps) and is the closed form's, unwrapped from its first
+        # point (rounding of the angle: the relative error above, in radians)
+        np.testing.assert_allclose(bode_phase(bode.curves["passive"]), np.unwrap(np.angle(h)), atol=1e-9)
+        assert np.all(np.abs(np.diff(np.degrees(bode_phase(bode.curves["hinf_balanced"])))) < 90)
+    # sd / r leaves 0° at low frequency and ends near −360° (the wheel hop above it): not wrapped to 0°
+    assert np.degrees(bode_phase(bodes[1].curves["passive"]))[-1] < -300
+
+
+def test_the_mu_plot_has_lower_bounds_below_the_upper_and_the_line_mu_1(passive_and_hinf_section):
+    """μ_RP lower bounds (the analysis's power iteration) never exceed the upper bounds at any frequency;
+    with one complex actuator block and the full performance block the two-block D-scaling bound is μ
+    (Doyle 1982), so the lower bound meets it; the line μ = 1 is drawn; the μ peaks pass below 1."""
+    _, results, section = passive_and_hinf_section
+    mu = next(f for f in section.figures if getattr(f, "ylabel", "") == "μ (RP)")
+    assert mu.curves["μ = 1"].style == "reference" and set(mu.curves["μ = 1"].y) == {1.0}
+    for r in results:
+        curve = r.design.mu
+        assert curve.rp_lower is not None and curve.rs_lower is not None
+        # a lower bound is ρ(QM) of a certificate Q: μ ≥ it up to the rounding of ρ and σ̄ (1e-12 relative);
+        # 1e-9 leaves the eigenvalue's conditioning room
+        assert np.all(curve.rp_lower <= curve.rp_upper * (1 + 1e-9))
+        assert np.all(curve.rs_lower <= curve.rs_upper * (1 + 1e-9) + 1e-300)
+        # both equal μ here: the power iteration converges to it (tolerance 1e-10); measured gap 1.5e-12
+        np.testing.assert_allclose(curve.rp_lower, curve.rp_upper, rtol=1e-6)
+        assert mu.curves[f"{r.solver} lower"].style == "dashed"
+        np.testing.assert_array_equal(mu.curves[f"{r.solver} upper"].y, curve.rp_upper)
+    below = {c.key: c.below for c in section.columns}
+    assert below["mu_rs_peak"] == below["mu_rp_peak"] == 1.0 and below["hinf_norm"] is None
+
+
+def test_the_singular_values_peak_at_the_verified_hinf_norm(passive_and_hinf_section):
+    """σ_max of the weighted closed loop over the figure's grid: never above the nominal H∞ norm the family
+    reports (a supremum), within 1 % of it on the 400-point grid, and equal to python-control's
+    singular_values_response; σ_min is the smallest singular value not zero to rounding."""
+    import control
+
+    from workbench.problems.design_section import SIGMA_FLOOR, SIGMA_OMEGA
+
+    problem, results, section = passive_and_hinf_section
+    sigma = next(f for f in section.figures if getattr(f, "ylabel", "") == "singular value (dB)")
+    setup = problem.family.setup(problem)
+    for r in results:
+        top = sigma.curves[f"{r.solver} σ_max"].y
+        peak = 10 ** (top.max() / 20)
+        # the reported norm is the Boyd–Balakrishnan bisection's (relative 1e-9); the grid's maximum is below
+        # the supremum and, 400 log-spaced points over 4 decades (2.3 % apart), within 1 % of it
+        assert peak <= r.outputs["hinf_norm"] * (1 + 1e-9) and peak >= 0.99 * r.outputs["hinf_norm"]
+        loop = lower_lft(setup.plant, r.design.controller.system(), setup.nmeas, setup.ncon)
+        reference = np.asarray(control.singular_values_response(loop, np.asarray(SIGMA_OMEGA)).magnitude)
+        reference = reference.reshape(-1, SIGMA_OMEGA.size)  # (k, n_ω), largest first
+        # both are the SVD of the same frequency response (different evaluations): rounding, 1e-9 relative
+        np.testing.assert_allclose(10 ** (top / 20), reference[0], rtol=1e-9)
+        # σ_min drawn is the smallest singular value not zero to rounding (python-control's evaluation leaves
+        # up to 3e-13 σ_max of a zero one, SIGMA_FLOOR is 1e-10): the weighted loop of three disturbances and
+        # three outputs has rank 2 (H∞) or 1 (passive: the sensor noises reach nothing), so σ_3 is never drawn
+        rank = np.count_nonzero(reference > SIGMA_FLOOR * reference[0], axis=0)
+        assert set(rank) == ({1} if r.solver == "passive" else {2})
+        assert (f"{r.solver} σ_min" in sigma.curves) == (r.solver != "passive")
+        if r.solver != "passive":
+            bottom = 10 ** (sigma.curves[f"{r.solver} σ_min"].y / 20)
+            np.testing.assert_allclose(bottom, reference[1], rtol=1e-9)

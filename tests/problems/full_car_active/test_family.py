@@ -209,3 +209,62 @@ def test_the_mpc_runs_on_the_road_warp_not_on_a_load_left_from_rest() -> None:
 
     assert np.all(offsets(start) < 0.04)
     assert np.max(offsets(None)) > 0.05  # the start at rest shows the load the test guards against
+
+
+# ------------------------------------------------------------ issue 12: the design page's figures
+@pytest.fixture(scope="module")
+def lqg_section():
+    """The design section of the passive car and the LQG design (two runs, no CLI)."""
+    from workbench.solvers import solve
+
+    problem = load_spec(SPEC).build()
+    results = [solve(problem, load_preset(REPO / "solvers" / f"{name}.toml"), 0)
+               for name in ("passive", "fullcar_lqg")]
+    return problem, results, problem.family.design_section(problem, results)
+
+
+def test_the_bode_diagrams_of_the_passive_car_are_the_passive_familys(lqg_section) -> None:
+    """u = 0: the heave, pitch and roll transmissibilities drawn as Bode diagrams equal, in magnitude and
+    unwrapped phase, the complex responses of the passive family's car (``full_car.state_space``, another
+    realisation of the car); every design's phase is continuous."""
+    from workbench.figures import BodePlot
+    from workbench.problems import ride_views as rv
+    from workbench.report.plots import bode_phase
+
+    problem, _, section = lqg_section
+    bodes = {f.caption.split(" transmissibility")[0]: f for f in section.figures if isinstance(f, BodePlot)}
+    assert set(bodes) == {"Heave", "Pitch", "Roll"}
+    values = dict(problem.parameters)
+    reference = rv.pattern_responses(full_car_ride.velocity_loop(values), full_car_ride.BODY_ROWS,
+                                     full_car_ride.road_patterns(values), rv.FREQ)
+    for name, bode in bodes.items():
+        h, ref = bode.curves["passive"], reference[name.lower()]
+        np.testing.assert_allclose(bode.omega, 2 * np.pi * rv.FREQ, rtol=1e-15)
+        # the loop closed with u = 0 (closed_loop_matrices on the family's road plant) against the passive
+        # family's car: measured equal to the last bit; 1e-6 would still admit a realisation's rounding
+        np.testing.assert_allclose(h, ref, rtol=1e-6)
+        np.testing.assert_allclose(bode_phase(h), bode_phase(ref), atol=1e-6)
+        for label, g in bode.curves.items():
+            assert np.all(np.abs(np.diff(np.degrees(bode_phase(g)))) < 90), label
+
+
+def test_the_mu_bounds_and_singular_values_of_the_full_car(lqg_section) -> None:
+    """Mixed μ with three real blocks: the power-iteration lower bound ≤ the balanced upper bound at every
+    frequency (certified Δ; re-verification 1e-10 relative); σ_max of the weighted loop against
+    python-control and at most the reported H∞ norm, within 1 % of it on the grid."""
+    from workbench.control.hinf import lower_lft
+    from workbench.problems.design_section import SIGMA_OMEGA
+
+    problem, results, section = lqg_section
+    setup = problem.family.setup(problem)
+    sigma = next(f for f in section.figures if getattr(f, "ylabel", "") == "singular value (dB)")
+    for r in results:
+        curve = r.design.mu
+        assert np.all(curve.rp_lower <= curve.rp_upper * (1 + 1e-9)) and np.all(curve.rp_lower > 0)
+        loop = lower_lft(setup.plant, r.design.controller.system(), setup.nmeas, setup.ncon)
+        reference = np.asarray(control.singular_values_response(loop, np.asarray(SIGMA_OMEGA)).magnitude)
+        top = 10 ** (sigma.curves[f"{r.solver} σ_max"].y / 20)
+        # the SVD of one frequency response evaluated twice: rounding, 1e-9
+        np.testing.assert_allclose(top, reference.reshape(-1, SIGMA_OMEGA.size)[0], rtol=1e-9)
+        assert 0.99 * r.outputs["hinf_norm"] <= top.max() <= r.outputs["hinf_norm"] * (1 + 1e-9)
+    assert {c.key: c.below for c in section.columns}["mu_rs_peak"] == 1.0

@@ -209,3 +209,82 @@ def test_the_pade_order_domain_is_what_the_spectral_model_builds():
     from workbench.problems.base import PADE_ORDERS
 
     assert (PADE_ORDERS.lower, PADE_ORDERS.upper) == (1.0, float(PADE_MAX_ORDER)) and PADE_ORDERS.integer
+
+
+# ------------------------------------------------------------ issue 12: the design page's figures
+@pytest.fixture(scope="module")
+def hinf_section():
+    """The design section of the passive car and the H∞ design (two runs, no CLI)."""
+    from workbench.solvers import solve
+
+    problem = load_spec(SPEC).build()
+    results = [solve(problem, load_preset(REPO / "solvers" / f"{name}.toml"), 0)
+               for name in ("passive", "halfcar_hinf")]
+    return problem, results, problem.family.design_section(problem, results)
+
+
+def test_the_mu_lower_bound_never_exceeds_the_upper_bound(hinf_section) -> None:
+    """Mixed μ (real m_s, I_y, complex performance block): the power-iteration lower bound is certified by an
+    explicit Δ (re-verified: σ_min(I − MΔ) ≤ 1e-10 (1 + σ̄(M) σ̄(Δ))), so at every frequency it is at most
+    μ, hence at most the balanced upper bound; the plot draws both and the line μ = 1."""
+    _, results, section = hinf_section
+    for r in results:
+        curve = r.design.mu
+        assert curve.rp_lower is not None and curve.rp_lower.shape == curve.omega.shape
+        # the certificate's backward error 1e-10 in M moves μ by at most about that much, relative: 1e-9
+        assert np.all(curve.rp_lower <= curve.rp_upper * (1 + 1e-9))
+        # not a trivial bound, though the two need not meet: the balanced upper bound covers the real blocks
+        # as complex scalars (the complex power iteration reaches it within 0.5 % at the H∞ design's peak)
+        # and real μ may lie well below; the peaks measured: lower / upper = 0.85 (passive), 0.83 (H∞)
+        assert np.all(curve.rp_lower > 0) and curve.rp_lower.max() >= 0.5 * curve.rp_upper.max()
+    mu = next(f for f in section.figures if getattr(f, "ylabel", "") == "μ (RP)")
+    assert {mu.curves[k].style for k in mu.curves} == {"line", "dashed", "reference"}
+    assert "μ = 1" in mu.curves and mu.colors["passive upper"] == mu.colors["passive lower"]
+    assert {c.key: c.below for c in section.columns}["mu_rp_peak"] == 1.0
+
+
+def test_the_singular_values_are_python_controls_and_peak_at_the_hinf_norm(hinf_section) -> None:
+    """σ_max and σ_min of the weighted closed loop (disturbances → performance outputs) against
+    python-control's singular_values_response; the σ_max peak of the H∞ design is its verified norm."""
+    from workbench.control.hinf import lower_lft
+    from workbench.problems.design_section import SIGMA_FLOOR, SIGMA_OMEGA
+
+    problem, results, section = hinf_section
+    setup = problem.family.setup(problem)
+    sigma = next(f for f in section.figures if getattr(f, "ylabel", "") == "singular value (dB)")
+    for r in results:
+        loop = lower_lft(setup.plant, r.design.controller.system(), setup.nmeas, setup.ncon)
+        reference = np.asarray(control.singular_values_response(loop, np.asarray(SIGMA_OMEGA)).magnitude)
+        reference = reference.reshape(-1, SIGMA_OMEGA.size)
+        top = 10 ** (sigma.curves[f"{r.solver} σ_max"].y / 20)
+        # two evaluations of the SVD of one frequency response: rounding (κ ≲ 1e6 of the pencil), 1e-9
+        np.testing.assert_allclose(top, reference[0], rtol=1e-9)
+        # σ_min drawn: the smallest singular value not zero to rounding (python-control leaves ≲ 1e-14 σ_max
+        # of a zero one; SIGMA_FLOOR is 1e-10); the H∞ loop's rank is 3 of 5 disturbances, the passive one's 1
+        rank = np.count_nonzero(reference > SIGMA_FLOOR * reference[0], axis=0)
+        assert set(rank) == ({1} if r.solver == "passive" else {3})
+        if r.solver != "passive":
+            bottom = 10 ** (sigma.curves[f"{r.solver} σ_min"].y / 20)
+            np.testing.assert_allclose(bottom, reference[2], rtol=1e-9)
+        # a supremum the grid approaches from below (points 2.3 % apart): within 1 %
+        assert 0.99 * r.outputs["hinf_norm"] <= top.max() <= r.outputs["hinf_norm"] * (1 + 1e-9)
+
+
+def test_the_transmissibilities_are_bode_diagrams_with_the_low_frequency_asymptote(hinf_section) -> None:
+    """Heave and pitch transmissibilities as complex responses: on a slow road the passive body follows it,
+    so the heave acceleration per metre of elevation tends to −ω² (|H| / ω² → 1, phase ±180°) and the pitch
+    one per radian of road pitch to −ω²; every design's phase drawn is continuous."""
+    from workbench.figures import BodePlot
+    from workbench.report.plots import bode_phase
+
+    _, _, section = hinf_section
+    bodes = {f.caption.split(" transmissibility")[0]: f for f in section.figures if isinstance(f, BodePlot)}
+    assert set(bodes) == {"Heave", "Pitch"}
+    for bode in bodes.values():
+        w0 = bode.omega[0]  # 0.1 Hz: |H| / ω² − 1 is second order in ω / ω_body ≈ 0.1, measured < 3 %
+        h = bode.curves["passive"]
+        assert abs(h[0]) / w0 ** 2 == pytest.approx(1.0, rel=0.03)
+        # the phase leaves ±180° at first order in ω (the damping, 2ζ ω / ω_n): measured 3° at 0.1 Hz
+        assert abs(abs(np.degrees(bode_phase(h))[0]) - 180) < 6
+        for label, h in bode.curves.items():
+            assert np.all(np.abs(np.diff(np.degrees(bode_phase(h)))) < 90), label

@@ -273,3 +273,29 @@ def test_an_mpc_with_preview_fails_with_its_reason() -> None:
     with pytest.raises(ValueError, match="mpc option 'preview' = true: yaw_moment_control measures its MPC "
                                          "designs without preview; allowed: false"):
         check_mpc(problem, resolve_options(preset))
+
+
+# ------------------------------------------------------------ issue 12: the design page's μ curve
+def test_the_mu_curve_over_speeds_has_a_lower_bound_below_its_upper_bound() -> None:
+    """The reported curve is, at each frequency, the largest balanced upper bound over the speed grid and the
+    mixed power-iteration lower bound at the speed that has it: a lower bound of that speed's μ (certified
+    by an explicit Δ), hence of the largest μ over the speeds; never above the upper bound. Against each
+    speed's own sweep (:func:`loop_mu`): the upper curve is their pointwise maximum."""
+    from workbench.control.robust import loop_mu
+    from workbench.problems.yaw_moment_control import family
+
+    problem = load_spec(DESIGNS_SPEC).build()
+    setup = problem.family.setup(problem)
+    k = control.ss(setup.zero_controller())
+    omega = np.logspace(-1, 3, 60)
+    peaks, curve = family._mu_over_speeds(setup, k, omega)
+    sweeps = [loop_mu(k, setup.uncertain_plant(v), omega, family.MU_UPPER) for v in setup.speeds]
+    # the same bound evaluated again per speed: equal to rounding
+    np.testing.assert_allclose(curve.rp_upper, np.max([c.rp_upper for c in sweeps], axis=0), rtol=1e-12)
+    assert peaks["mu_rp_peak"] == pytest.approx(curve.rp_upper.max(), rel=1e-12)
+    # certified lower bounds (re-verified to a backward error 1e-10 in M): at most μ ≤ the upper bound, 1e-9
+    assert np.all(curve.rp_lower <= curve.rp_upper * (1 + 1e-9)) and np.all(curve.rp_lower > 0)
+    # at each frequency the speed with the largest upper bound: its own lower bound there (one start, seed 0)
+    worst = np.argmax([c.rp_upper for c in sweeps], axis=0)
+    own = np.array([sweeps[j].rp_lower[i] for i, j in enumerate(worst)])
+    np.testing.assert_allclose(curve.rp_lower, own, rtol=1e-9)

@@ -28,13 +28,14 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from workbench.figures import Column, Curve, DesignRow, DesignSection, LinePlot
+from workbench.figures import BodePlot, Column, Curve, DesignRow, DesignSection, Figure, LinePlot
 from workbench.models import backend as bk
 from workbench.models.vehicle import GRAVITY
 from workbench.problems.base import (
     FRACTION,
     POSITIVE,
     REAL,
+    TYRE_LOAD_RATIO_LIMIT,
     ControlFamily,
     ControlSetup,
     Domain,
@@ -44,6 +45,7 @@ from workbench.problems.base import (
     Problem,
     weight_parser,
 )
+from workbench.problems.design_section import design_colors, mu_plot, sigma_plot
 from workbench.result import Design, MuCurve
 
 if TYPE_CHECKING:  # python-control is imported when a model runs, not when the CLI starts
@@ -209,7 +211,8 @@ class ActiveSuspension(ControlFamily):
         Output("travel_rms", "m", "RMS suspension deflection"),
         Output("travel_3sigma", "m", "3 x RMS suspension deflection, compared with the rattle space"),
         Output("tyre_load_rms", "N", "RMS dynamic tyre load"),
-        Output("tyre_load_ratio", "", "RMS dynamic tyre load / static wheel load"),
+        Output("tyre_load_ratio", "", "RMS dynamic tyre load / static wheel load",
+               limit=TYRE_LOAD_RATIO_LIMIT),
         Output("force_rms", "N", "RMS actuator force"),
         Output("spectral_abscissa", "1/s", "largest real part of the closed-loop poles (< 0: stable)"),
         Output("hinf_norm", "", "nominal closed-loop H∞ norm of the weighted plant at β", per_design=True),
@@ -338,8 +341,11 @@ class ActiveSuspension(ControlFamily):
 
     # ------------------------------------------------------------ report
     def design_section(self, problem: Problem, results: Any) -> DesignSection | None:
-        """The designs side by side: metrics table, Bode magnitudes, bump responses, μ over frequency."""
-        from workbench.problems.active_suspension import response
+        """The designs side by side: metrics table, Bode diagrams of road → xb, sd, ab (magnitude and phase of
+        the exact closed loop), the singular values of the weighted loops, bump responses and μ_RP over
+        frequency (upper and lower bounds, the line μ = 1)."""
+        from workbench.control.robust import frequency_response
+        from workbench.problems.active_suspension import loop, response
 
         best = self.best_designs(problem, results)
         if not best:
@@ -352,42 +358,47 @@ class ActiveSuspension(ControlFamily):
             rows.append(DesignRow(solver, {"own_hinf": own.value if own and own.norm == "hinf" else None,
                                            **{c.key: r.outputs.get(c.key) for c in DESIGN_COLUMNS},
                                            "order": order}))
-        omega = np.logspace(-1, np.log10(300.0), 300)
         designs = {s: r.design.controller.system() for s, r in best.items()
                    if r.design is not None and r.design.controller is not None}
         if not any(r.design is not None and r.design.method == "passive" for r in best.values()):
             designs = {"passive": None} | designs
-        colors = {s: f"C{i % 10}" for i, s in enumerate(dict.fromkeys([*designs, *best]))}
-        bode = {s: response.frequency_response(k, omega, params=setup.car) for s, k in designs.items()}
+        colors = design_colors(dict.fromkeys([*designs, *best]))
+        # road r (m) → LOOP_OUTPUTS, complex, of each exact closed loop (the MPC is not LTI: not drawn)
+        bode = {s: frequency_response(loop.closed_loop(k, setup.car), BODE_OMEGA)[:, :, 0]
+                for s, k in designs.items()}
+        outputs = {name: i for i, name in enumerate(loop.LOOP_OUTPUTS)}
+        figures: list[Figure] = [
+            BodePlot(f"Road r → {label} {key} / r of the closed loop: magnitude and phase, passive vs each "
+                     "LTI design.", BODE_OMEGA, {s: h[:, outputs[key]] for s, h in bode.items()}, unit=unit,
+                     colors=colors)
+            for key, label, unit in (("xb", "body travel", "m/m"), ("sd", "suspension deflection", "m/m"),
+                                     ("ab", "body acceleration", "m/s² per m"))]
         times = {s: response.time_response(k, params=setup.car) for s, k in designs.items()}
         times |= {s: response.TimeResponse(t=r.design.time_response.t, **r.design.time_response.signals)
                   for s, r in best.items() if r.design is not None and r.design.time_response is not None}
-        figures = [LinePlot(f"Road → {label}: magnitude, passive vs each design.",
-                            {s: Curve(b.omega, getattr(b, key)) for s, b in bode.items()},
-                            xlabel="frequency (rad/s)", ylabel=ylabel, colors=colors)
-                   for key, label, ylabel in (("xb", "body travel", "|xb / r| (m/m)"),
-                                              ("sd", "suspension deflection", "|sd / r| (m/m)"),
-                                              ("ab", "body acceleration", "|ab / r| (m/s² per m)"))]
-        figures += [LinePlot(f"{label} on the bump r(t) = 0.025 (1 − cos 8πt), 0 ≤ t ≤ 0.25 s.",
+        figures += [LinePlot(f"{label} on the bump r(t) = 0.025 (1 − cos 8πt) m, 0 ≤ t ≤ 0.25 s.",
                              {s: Curve(tr.t, scale * getattr(tr, key)) for s, tr in times.items()},
                              xlabel="time (s)", ylabel=ylabel, xscale="linear", yscale="linear",
                              colors=colors)
                     for key, label, ylabel, scale in (("sd", "Suspension deflection", "sd (mm)", 1e3),
                                                       ("ab", "Body acceleration", "ab (m/s²)", 1.0),
                                                       ("fs", "Actuator force", "fs (kN)", 1e-3))]
-        curves = {s: Curve(r.design.mu.omega, r.design.mu.rp_upper)
-                  for s, r in best.items() if r.design is not None and r.design.mu is not None}
-        if curves:
-            figures.append(LinePlot(f"Robust performance μ (upper bound) over frequency, β = {setup.beta:g}, "
-                                    "actuator uncertainty; below 1 the performance holds for every actuator "
-                                    "in the set.", curves, xlabel="frequency (rad/s)", ylabel="μ (RP)",
-                                    yscale="linear", colors=colors))
+        sigma = sigma_plot(best, "spectral_abscissa", setup, colors)
+        mu = mu_plot(best, f"β = {setup.beta:g}, {', '.join(setup.uncertainty)} uncertainty; the robust "
+                     "analysis's upper bound: the two-block D-scaling, μ itself, when the actuator is the "
+                     "only block", colors)
+        figures += [f for f in (sigma, mu) if f is not None]
         columns = (Column("own_hinf", "H∞ at own β"), *DESIGN_COLUMNS, Column("order", "order"))
         return DesignSection(DESIGN_INTRO.format(beta=setup.beta, road=setup.road_class, speed=setup.speed),
                              columns, tuple(rows), tuple(figures))
 
 
-DESIGN_COLUMNS = tuple(Column(key, heading, unit) for key, heading, unit in (
+#: The Bode diagrams' frequency grid (rad/s): 300 points, log-spaced over 0.1–300 rad/s.
+BODE_OMEGA = np.logspace(-1, np.log10(300.0), 300)
+
+#: The design table; the μ peaks pass below 1 (the whole uncertainty set holds).
+DESIGN_COLUMNS = tuple(Column(key, heading, unit, below=1.0 if key.startswith("mu_") else None)
+                       for key, heading, unit in (
     ("hinf_norm", "H∞ at spec β", ""), ("mu_rs_peak", "μ RS peak", ""), ("mu_rp_peak", "μ RP peak", ""),
     ("worst_case_gain", "worst-case gain ≥", ""), ("accel_rms", "RMS ab", "m/s^2"),
     ("accel_wk_rms", "RMS ab, Wk", "m/s^2"), ("travel_rms", "RMS sd", "m"),
@@ -449,7 +460,8 @@ def design_metrics(setup: SuspensionSetup,
                         road_class=setup.road_class, speed=setup.speed)
     out["h2_bound_accel_rms"] = bound.bound
     out["comfort_to_bound"] = bound.fraction(out["accel_rms"])
-    return out, MuCurve(ra.rp.omega, rs_upper=ra.rs.upper, rp_upper=ra.rp.upper)
+    return out, MuCurve(ra.rp.omega, rs_upper=ra.rs.upper, rp_upper=ra.rp.upper, rs_lower=ra.rs.lower,
+                        rp_lower=ra.rp.lower)
 
 
 def mpc_metrics(setup: SuspensionSetup, design: Design, seed: int) -> tuple[dict[str, float], Design]:

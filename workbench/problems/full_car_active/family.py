@@ -50,13 +50,14 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from workbench.figures import Column, DesignSection, LinePlot
+from workbench.figures import Column, DesignSection, Figure
 from workbench.problems import active_ride, full_car_ride
 from workbench.problems import ride_views as rv
 from workbench.problems.base import (
     PADE_ORDERS,
     POSITIVE,
     SPREAD,
+    TYRE_LOAD_RATIO_LIMIT,
     ControlFamily,
     ControlSetup,
     Domain,
@@ -73,6 +74,7 @@ from workbench.problems.design_section import (
     mu_plot,
     response_plots,
     ride_plots,
+    sigma_plot,
 )
 from workbench.result import ControllerRecord, Design, MuCurve, Result, SampledResponse
 
@@ -262,7 +264,7 @@ def _rms_outputs() -> tuple[Output, ...]:
             Output("seat_vtv", "m/s^2", "ISO 2631-1 comfort vibration total value at the seat (Wk z, Wd x/y, "
                    "We roll 0.63 and pitch 0.40 m/rad)", per_design=True),
             Output("tyre_load_ratio_worst", "", "largest RMS dynamic tyre load / static corner load",
-                   per_design=True))
+                   per_design=True, limit=TYRE_LOAD_RATIO_LIMIT))
 
 
 #: Bump peaks: the body accelerations, and the worst corner of each corner signal.
@@ -366,7 +368,8 @@ class FullCarActive(ControlFamily):
 
     def design_section(self, problem: Problem, results: Any) -> DesignSection | None:
         """The designs side by side: the table, the bump responses, the ride views of the LTI designs
-        (:func:`ride_figures`) and μ_RP over frequency."""
+        (:func:`ride_figures`: seat PSD, Bode diagrams of the transmissibilities), the singular values of
+        their weighted closed loops and μ_RP over frequency (upper and lower bounds, the line μ = 1)."""
         best = self.best_designs(problem, results)
         if not best:
             return None
@@ -376,21 +379,25 @@ class FullCarActive(ControlFamily):
                                  "{signal} over the bump under the left wheels (front wheel at t = 0, the "
                                  "rear one L / V later)", colors)
         figures += ride_figures(problem.parameters, best, colors)
-        mu = mu_plot(best, "Robust performance μ (balanced D-scaling upper bound; sprung mass, pitch and "
-                           "roll inertia real blocks, complex performance block) over frequency", colors)
+        sigma = sigma_plot(best, "spectral_abscissa", self.setup(problem), colors)
+        mu = mu_plot(best, "sprung mass, pitch and roll inertia real, complex performance block; balanced "
+                           "D-scaling upper bound, the real blocks covered as complex scalars", colors)
         return DesignSection(DESIGN_INTRO, DESIGN_COLUMNS, design_rows(best, DESIGN_COLUMNS),
-                             tuple(figures) + ((mu,) if mu else ()))
+                             tuple(figures) + tuple(f for f in (sigma, mu) if f is not None))
 
 
-DESIGN_COLUMNS = tuple(Column(key, heading, unit) for key, heading, unit in (
-    ("hinf_norm", "H∞ nominal", ""), ("mu_rp_peak", "μ RP peak", ""), ("heave_accel_rms", "RMS z̈", "m/s²"),
+#: The design table: the μ peaks pass below 1 (the whole uncertainty set holds).
+DESIGN_COLUMNS = (Column("hinf_norm", "H∞ nominal"), Column("mu_rs_peak", "μ RS peak", below=1.0),
+                  Column("mu_rp_peak", "μ RP peak", below=1.0),
+                  *(Column(key, heading, unit) for key, heading, unit in (
+    ("heave_accel_rms", "RMS z̈", "m/s²"),
     ("pitch_accel_rms", "RMS θ̈", "rad/s²"), ("roll_accel_rms", "RMS φ̈", "rad/s²"),
     ("seat_vtv", "seat VTV", "m/s²"), ("travel_front_rms", "RMS s_f", "m"),
     ("travel_rear_rms", "RMS s_r", "m"),
     ("tyre_load_front_rms", "RMS F_tf", "N"), ("tyre_load_rear_rms", "RMS F_tr", "N"),
     ("force_front_rms", "RMS F_f", "N"), ("force_rear_rms", "RMS F_r", "N"),
     ("bump_heave_accel_peak", "bump z̈", "m/s²"), ("bump_roll_accel_peak", "bump φ̈", "rad/s²"),
-    ("bump_travel_peak", "bump s", "m"), ("bump_force_peak", "bump F", "N")))
+    ("bump_travel_peak", "bump s", "m"), ("bump_force_peak", "bump F", "N"))))
 DESIGN_INTRO = ("The best run of each solver on one loop: exact RMS on the two-track ISO 8608 road "
                 "(isotropic coherency, exact delay), peaks over a cosine bump under the left wheels "
                 "simulated with the exact delay, the nominal weighted H∞ norm and μ with the sprung mass, "
@@ -574,7 +581,7 @@ def ride_views(values: Mapping[str, Any], controller: ControllerRecord,
 
 
 def ride_figures(values: Mapping[str, Any], best: Mapping[str, Result],
-                 colors: Mapping[str, str]) -> list[LinePlot]:
+                 colors: Mapping[str, str]) -> list[Figure]:
     """The seat PSD (Wk-weighted and unweighted) and the heave, pitch and roll transmissibilities of each
     design with a stable LTI loop (:func:`ride_views`); an MPC is not LTI and is named in the captions as
     not drawn."""

@@ -46,7 +46,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from workbench.figures import Column, DesignSection, LinePlot
+from workbench.figures import Column, DesignSection, Figure
 from workbench.problems import active_ride
 from workbench.problems import ride_views as rv
 from workbench.problems.base import (
@@ -70,6 +70,7 @@ from workbench.problems.design_section import (
     mu_plot,
     response_plots,
     ride_plots,
+    sigma_plot,
 )
 from workbench.result import ControllerRecord, Design, MuCurve, Result, SampledResponse
 
@@ -316,7 +317,8 @@ class HalfCarActive(ControlFamily):
 
     def design_section(self, problem: Problem, results: Any) -> DesignSection | None:
         """The designs side by side: the table, the bump responses, the ride views of the LTI designs
-        (:func:`ride_figures`) and μ_RP over frequency."""
+        (:func:`ride_figures`: seat PSD, Bode diagrams of the transmissibilities), the singular values of
+        their weighted closed loops and μ_RP over frequency (upper and lower bounds, the line μ = 1)."""
         best = self.best_designs(problem, results)
         if not best:
             return None
@@ -326,19 +328,23 @@ class HalfCarActive(ControlFamily):
                                  "{signal} over the bump (front wheel at t = 0, the rear one L / V later)",
                                  colors)
         figures += ride_figures(problem.parameters, best, colors)
-        mu = mu_plot(best, "Robust performance μ (balanced D-scaling upper bound; sprung mass and pitch "
-                           "inertia real blocks, complex performance block) over frequency", colors)
+        sigma = sigma_plot(best, "spectral_abscissa", self.setup(problem), colors)
+        mu = mu_plot(best, "sprung mass and pitch inertia real, complex performance block; balanced "
+                           "D-scaling upper bound, the real blocks covered as complex scalars", colors)
         return DesignSection(DESIGN_INTRO, DESIGN_COLUMNS, design_rows(best, DESIGN_COLUMNS),
-                             tuple(figures) + ((mu,) if mu else ()))
+                             tuple(figures) + tuple(f for f in (sigma, mu) if f is not None))
 
 
-DESIGN_COLUMNS = tuple(Column(key, heading, unit) for key, heading, unit in (
-    ("hinf_norm", "H∞ nominal", ""), ("mu_rp_peak", "μ RP peak", ""), ("heave_accel_rms", "RMS z̈", "m/s²"),
+#: The design table: the μ peaks pass below 1 (the whole uncertainty set holds).
+DESIGN_COLUMNS = (Column("hinf_norm", "H∞ nominal"), Column("mu_rs_peak", "μ RS peak", below=1.0),
+                  Column("mu_rp_peak", "μ RP peak", below=1.0),
+                  *(Column(key, heading, unit) for key, heading, unit in (
+    ("heave_accel_rms", "RMS z̈", "m/s²"),
     ("pitch_accel_rms", "RMS θ̈", "rad/s²"), ("seat_wk_rms", "RMS Wk seat", "m/s²"),
     ("travel_front_rms", "RMS s_f", "m"), ("travel_rear_rms", "RMS s_r", "m"),
     ("tyre_load_front_rms", "RMS F_tf", "N"), ("tyre_load_rear_rms", "RMS F_tr", "N"),
     ("force_front_rms", "RMS F_f", "N"), ("force_rear_rms", "RMS F_r", "N"),
-    ("bump_heave_accel_peak", "bump peak z̈", "m/s²"), ("bump_travel_front_peak", "bump peak s_f", "m")))
+    ("bump_heave_accel_peak", "bump peak z̈", "m/s²"), ("bump_travel_front_peak", "bump peak s_f", "m"))))
 DESIGN_INTRO = ("The best run of each solver on one loop: RMS on the ISO 8608 road with the rear wheel "
                 "exactly L / V behind the front (adaptive quadrature; the design plants' Padé delay is for "
                 "the synthesis only), peaks over a cosine bump simulated "
@@ -402,7 +408,7 @@ def ride_views(values: Mapping[str, Any], controller: ControllerRecord,
 
 
 def ride_figures(values: Mapping[str, Any], best: Mapping[str, Result],
-               colors: Mapping[str, str]) -> list[LinePlot]:
+               colors: Mapping[str, str]) -> list[Figure]:
     """The seat PSD (Wk-weighted and unweighted) and the heave and pitch transmissibilities of each design
     with a stable LTI loop (:func:`ride_views`); the semi-active and MPC designs are not LTI and are named
     in the captions as not drawn."""

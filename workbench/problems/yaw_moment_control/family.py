@@ -58,6 +58,7 @@ from workbench.problems.base import (
     names_parser,
     weight_parser,
 )
+from workbench.problems.design_section import design_colors, mu_plot, sigma_plot
 from workbench.result import Design, MuCurve, SampledResponse
 
 if TYPE_CHECKING:  # python-control is imported when a model runs, not when the CLI starts
@@ -450,48 +451,40 @@ class YawMomentControl(ControlFamily):
 
     # ------------------------------------------------------------ report
     def design_section(self, problem: Problem, results: Any) -> DesignSection | None:
-        """The designs side by side: table, yaw rate and sideslip against time with the reference, the
-        β–β̇ phase plane, friction-ellipse use, the understeer characteristic and μ over frequency."""
+        """The designs side by side: table, yaw rate and sideslip against time with the reference and the
+        sideslip limit, the β–β̇ phase plane, friction-ellipse use, the understeer characteristic, the
+        singular values of the weighted loops and μ_RP over frequency (upper and lower bounds, μ = 1)."""
 
         best = self.best_designs(problem, results)
         if not best:
             return None
         setup = self.setup(problem)
-        limit = setup.sideslip_limit
         rows = [DesignRow(solver, {**{c.key: r.outputs.get(c.key) for c in DESIGN_COLUMNS},
-                                   "mu_below_one": _flag(r.outputs.get("mu_rp_peak"), 1.0),
-                                   "sideslip_met": _flag(r.outputs.get("peak_sideslip"), limit),
                                    "order": r.design.controller.order
                                    if r.design is not None and r.design.controller is not None else None})
                 for solver, r in best.items()]
-        colors = {s: f"C{i % 10}" for i, s in enumerate(best)}
+        colors = design_colors(best)
         responses = {s: r.design.time_response for s, r in best.items()
                      if r.design is not None and r.design.time_response is not None}
         figures = response_figures(setup, responses, colors)
-        curves = {s: Curve(r.design.mu.omega, r.design.mu.rp_upper)
-                  for s, r in best.items() if r.design is not None and r.design.mu is not None}
-        if curves:
-            figures.append(LinePlot(
-                f"Robust performance μ (balanced D-scaling upper bound; real stiffness blocks "
-                f"±{100 * setup.spread:g} %, complex performance block) over frequency, the largest over "
-                "the speeds "
-                f"{', '.join(f'{s:.3g}' for s in setup.speeds)} m/s; below 1 the performance holds for "
-                "every stiffness of the set.", curves, xlabel="frequency (rad/s)", ylabel="μ (RP)",
-                yscale="linear", colors=colors))
-        columns = (*DESIGN_COLUMNS[:3], Column("mu_below_one", "μ RP < 1"), *DESIGN_COLUMNS[3:5],
-                   Column("sideslip_met", "|β| ≤ limit"), *DESIGN_COLUMNS[5:], Column("order", "order"))
+        sigma = sigma_plot(best, "spectral_abscissa", setup, colors)
+        mu = mu_plot(best, f"real stiffness blocks ±{100 * setup.spread:g} %, complex performance block; "
+                     "balanced D-scaling upper bound; at each frequency the largest upper bound over the "
+                     f"speeds {', '.join(f'{s:.3g}' for s in setup.speeds)} m/s, and the lower bound at that "
+                     "speed", colors)
+        figures += [f for f in (sigma, mu) if f is not None]
+        # a design passes the sideslip column when its peak |β| stays below the spec's limit
+        columns = tuple(replace(c, below=setup.sideslip_limit) if c.key == "peak_sideslip" else c
+                        for c in DESIGN_COLUMNS) + (Column("order", "order"),)
         intro = DESIGN_INTRO.format(speed=setup.speed, limit=math.degrees(setup.sideslip_limit),
                                     surfaces=", ".join(setup.surfaces), moment=setup.max_yaw_moment,
                                     sample=1e3 * setup.sample_time)
         return DesignSection(intro, columns, tuple(rows), tuple(figures))
 
 
-def _flag(value: float | None, limit: float) -> int | None:
-    """1 if ``value`` is below ``limit``, 0 if not, None if it was not measured."""
-    return None if value is None else int(value < limit)
-
-
-DESIGN_COLUMNS = tuple(Column(key, heading, unit) for key, heading, unit in (
+#: The design table; the μ peaks pass below 1 (the whole stiffness set holds).
+DESIGN_COLUMNS = tuple(Column(key, heading, unit, below=1.0 if key.startswith("mu_") else None)
+                       for key, heading, unit in (
     ("hinf_norm", "H∞ nominal", ""), ("mu_rs_peak", "μ RS peak (grid)", ""),
     ("mu_rp_peak", "μ RP peak (grid)", ""), ("tracking_rms", "RMS r error", "rad/s"),
     ("peak_sideslip", "peak |β|", "rad"), ("peak_yaw_rate_error", "peak |r − r_ref|", "rad/s"),
@@ -523,21 +516,28 @@ MU_OMEGA = np.logspace(-1, 3, 200)  # rad/s
 
 def _mu_over_speeds(setup: YawSetup, k: control.StateSpace,
                     omega: np.ndarray) -> tuple[dict[str, float], MuCurve | None]:
-    """Peak μ upper bounds (RS, RP) at every grid speed; the curve is the pointwise largest."""
-    from workbench.control.robust import loop_mu_upper
+    """Peak μ upper bounds (RS, RP) at every grid speed; the curve is the pointwise largest upper bound, with
+    the RP lower bound at the speed that has it at each frequency (a lower bound of that speed's μ, hence
+    of the largest μ over the speeds: one lower-bound sweep per design, not one per speed)."""
+    from workbench.control.robust import loop_mu
 
     rs_all, rp_all, nominal_rp = [], [], math.nan
     for speed in setup.speeds:
-        curves = loop_mu_upper(k, setup.uncertain_plant(speed), omega, MU_UPPER)
+        curves = loop_mu(k, setup.uncertain_plant(speed), omega, MU_UPPER, lower=False)
         if curves is None:
             return {"mu_rs_peak": math.inf, "mu_rp_peak": math.inf, "mu_rp_nominal_speed": math.nan}, None
-        rs_all.append(curves[0])
-        rp_all.append(curves[1])
+        rs_all.append(curves.rs_upper)
+        rp_all.append(curves.rp_upper)
         if speed == setup.speed:
             nominal_rp = float(np.max(rp_all[-1]))
     rs, rp = np.max(rs_all, axis=0), np.max(rp_all, axis=0)
+    worst = np.argmax(rp_all, axis=0)
+    rp_lower = np.empty_like(rp)
+    for i, speed in enumerate(setup.speeds):
+        if (at := worst == i).any():
+            rp_lower[at] = loop_mu(k, setup.uncertain_plant(speed), omega[at], MU_UPPER).rp_lower
     return ({"mu_rs_peak": float(rs.max()), "mu_rp_peak": float(rp.max()), "mu_rp_nominal_speed": nominal_rp},
-            MuCurve(omega, rs_upper=rs, rp_upper=rp))
+            MuCurve(omega, rs_upper=rs, rp_upper=rp, rp_lower=rp_lower))
 
 
 def judged_outputs(setup: YawSetup, runs: Sequence[ClosedLoopRun]) -> dict[str, float]:
@@ -680,11 +680,15 @@ def response_figures(setup: YawSetup, responses: Mapping[str, SampledResponse],
                                 f"{FRICTIONS[surface]:g}), each design with its neutral-steer reference "
                                 "(dashed).", curves, xlabel="time (s)", ylabel="r (rad/s)", xscale="linear",
                                 yscale="linear", colors=colors))
+        t = next(iter(responses.values())).t
+        limit = {f"limit ±{setup.sideslip_limit:g} rad": Curve([t[0], t[-1], np.nan, t[0], t[-1]],
+                                                              [setup.sideslip_limit] * 2 + [np.nan]
+                                                              + [-setup.sideslip_limit] * 2, "reference")}
         figures.append(LinePlot(f"Sideslip in the {kind.replace('_', ' ')} on {surface}; the sideslip limit "
-                                f"is {setup.sideslip_limit:g} rad.",
-                                {s: Curve(r.t, r.signals[f"{tag}/sideslip"]) for s, r in responses.items()},
-                                xlabel="time (s)", ylabel="β (rad)", xscale="linear", yscale="linear",
-                                colors=colors))
+                                f"(dashed) is ±{setup.sideslip_limit:g} rad.",
+                                {s: Curve(r.t, r.signals[f"{tag}/sideslip"]) for s, r in responses.items()}
+                                | limit, xlabel="time (s)", ylabel="β (rad)", xscale="linear",
+                                yscale="linear", colors=colors))
     if "sine_with_dwell" in setup.manoeuvres:
         tag = f"sine_with_dwell/{surface}"
         figures.append(LinePlot(f"β–β̇ phase plane in the sine with dwell on {surface}: a trajectory that "
