@@ -143,13 +143,17 @@ class DesignRow:
 class DesignSection:
     """A report section putting a family's designs side by side: an introduction, a table
     (one :class:`DesignRow` per design, one :class:`Column` per metric), figures, and the
-    section's heading (an estimator's section is not a comparison of designs)."""
+    section's heading (an estimator's section is not a comparison of designs). The table is drawn with
+    one column per :class:`DesignRow` and one row per metric (``transpose``), or as given (one row per
+    unknown of an estimate, ``row_heading`` over the names)."""
 
     intro: str
     columns: tuple[Column, ...]
     rows: tuple[DesignRow, ...]
     figures: tuple[Figure, ...] = ()
     title: str = "Designs compared"
+    row_heading: str = "Design"
+    transpose: bool = True  # one column per row (design) and one row per metric: a design reads down
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "columns", tuple(self.columns))

@@ -83,6 +83,8 @@ def test_comparison_tables(single_problem, single_results, presets, tmp_path: Pa
     assert "Runs without a feasible result (1)" in table
     assert "relative gap of the best feasible value to the best known value (0.625)" in table
     assert "success threshold" in table  # the 1e-4 line in the convergence plot
+    assert "Targets reached by model evaluations, as COCO draws them" in table  # the multi-target ECDF
+    assert "fraction of (run, target) pairs reached" in table
     footer = html[html.index('<footer id="provenance">'):]
     assert "0, 1, 2, 3" in footer  # GA seeds
     assert presets["eps-ipopt"].sha256 not in footer  # only solvers that ran
@@ -140,10 +142,14 @@ def test_a_design_section_renders_its_table_and_figures(single_problem, single_r
     html = render_comparison(problem, single_results, tmp_path, presets).read_text()
     designs = section(html, "designs")
     assert "Each solver&#39;s first design." in designs
-    assert "<th class=\"num\">distance (m²)</th><th class=\"num\">seed</th>" in designs
-    # the slsqp row has no seed (—); the GA seed-0 run's distance is (0.75-1)² + (1.75-2)² + 0.5
-    assert '<tr><td>slsqp</td><td class="num">0.625</td><td class="num">—</td></tr>' in designs
-    assert '<tr><td>ga</td><td class="num">0.625</td><td class="num">0</td></tr>' in designs
+    # transposed: one column per design, one row per metric (then the spec's bounded output, judged)
+    assert '<th>Criterion</th><th class="num">slsqp</th><th class="num">ga</th></tr>' in designs
+    # slsqp has no seed (—); the GA seed-0 run's distance is (0.75-1)² + (1.75-2)² + 0.5
+    assert ('<tr><th>distance <span class="muted">(minimise)</span></th><td>m²</td><td class="criterion">'
+            '</td><td class="num best">0.625</td><td class="num">0.625</td></tr>') in designs
+    assert '<tr><th>seed</th><td></td><td class="criterion"></td><td class="num">—</td><td class="num">0</td>' \
+        in designs
+    assert '<td class="criterion">≤ 2.5 (spec)</td><td class="num pass">2.5' in designs
     assert designs.count("<svg") == 1 and "Seeds drawn.</figcaption>" in designs
     # numbering continues after the comparison's figures (convergence, ECDF), then the best run's
     assert "Figure 3. Seeds drawn." in designs and "Figure 4. Toy transmissibility" in html

@@ -146,7 +146,8 @@ class CogIdentification(EstimatorFamily):
             est = self.estimate(problem)
         except cog.UnidentifiableDesign as exc:
             level = float(problem.parameters["confidence"])
-            return DesignSection(f"No estimate: {exc}", estimate_columns(level), (), title="Estimate")
+            return DesignSection(f"No estimate: {exc}", estimate_columns(level), (), title="Estimate",
+                                 row_heading="Unknown", transpose=False)
         r = readings(problem.parameters)
         solvers = solver_table(est, results)
         return DesignSection(estimate_intro(est), estimate_columns(est.level), estimate_rows(est),

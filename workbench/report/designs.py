@@ -129,6 +129,14 @@ class DesignColumn:
 
 
 @dataclass(frozen=True)
+class DesignTable:
+    """The transposed design table: one column per design, one row per metric."""
+
+    designs: tuple[DesignColumn, ...]
+    metrics: tuple[MetricRow, ...]
+
+
+@dataclass(frozen=True)
 class DesignPage:
     """Everything ``design.html`` shows besides the problem statement, figures and provenance."""
 
@@ -161,6 +169,21 @@ def design_page(problem: Problem, results: Sequence[Result], section: DesignSect
     """
     usable = ControlFamily.best_designs(problem, results)
     best = _measured(results) | usable
+    table = design_table(problem, results, section)
+    designs = [d.name for d in table.designs]
+    winner = _winner(problem, usable)
+    return DesignPage(
+        verdict=_verdict(problem, results, usable, designs, table.metrics, winner, baseline),
+        designs=table.designs, metrics=table.metrics, intro=section.intro if section else "",
+        records=tuple(_record(best[d]) for d in designs if d in best), runs=tuple(results))
+
+
+def design_table(problem: Problem, results: Sequence[Result], section: DesignSection | None) -> DesignTable:
+    """The transposed table of a family's design section (also on a comparison page that mixes tuned
+    and synthesised designs): the section's metrics, then each output the spec optimises or bounds,
+    every cell judged against its row's criteria."""
+    usable = ControlFamily.best_designs(problem, results)
+    best = _measured(results) | usable
     columns = list(section.columns) if section else []
     rows = {r.design: dict(r.values) for r in section.rows} if section else {}
     for name in best:
@@ -173,12 +196,8 @@ def design_page(problem: Problem, results: Sequence[Result], section: DesignSect
                 for n, unit in [*((o.name, o.unit) for o in problem.objectives),
                                 *((c.name, c.unit) for c in problem.constraints)] if n not in keys]
     winner = _winner(problem, usable)
-    metrics = tuple(_metric(problem, c, designs, rows, best, winner) for c in columns)
-    return DesignPage(
-        verdict=_verdict(problem, results, usable, designs, metrics, winner, baseline),
-        designs=tuple(DesignColumn(d, best[d].status if d in best else None) for d in designs),
-        metrics=metrics, intro=section.intro if section else "",
-        records=tuple(_record(best[d]) for d in designs if d in best), runs=tuple(results))
+    return DesignTable(tuple(DesignColumn(d, best[d].status if d in best else None) for d in designs),
+                       tuple(_metric(problem, c, designs, rows, best, winner) for c in columns))
 
 
 def limit_text(lower: float | None, upper: float | None, equal: float | None) -> str:

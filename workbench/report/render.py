@@ -330,7 +330,9 @@ def _design_section(problem: Problem, results: Sequence[Result]) -> dict[str, An
     section = problem.family.design_section(problem, results)
     if section is None:
         return None
-    return {"intro": section.intro, "columns": section.columns, "rows": section.rows,
+    return {"title": section.title, "intro": section.intro, "columns": section.columns, "rows": section.rows,
+            "row_heading": section.row_heading, "transpose": section.transpose,
+            "table": designs.design_table(problem, results, section) if section.transpose else None,
             "figures": _drawn(section.figures)}
 
 

@@ -78,7 +78,7 @@ def test_design_report_opens_in_a_browser(musyn_study, check_page):
     for solver in results:
         assert solver in text
     assert "Robust performance μ" in text and "bump r(t) = 0.025" in text
-    assert page["nSvgs"] >= 7 + 2  # 3 Bode, 3 bump, μ; plus the comparison figures
+    assert page["nSvgs"] >= 8  # 3 Bode, 3 bump, σ, μ (a design page draws no optimiser figures)
 
 
 def test_tuned_gains_per_candidate_equal_the_design_metrics():
