@@ -270,3 +270,16 @@ def test_in_a_browser_certificate_keys_stay_on_one_line(page, quiet, designs, br
         tab.close()
         keys = [(k, n) for k, n in lines if k.strip()]  # a matrix's corner cell is empty
         assert keys and all(n == 1 for _, n in keys), [k for k, n in keys if n != 1]
+
+
+def test_an_angle_metric_is_shown_and_judged_in_degrees(loop: Problem, designs: list[Result]):
+    """A metric declared in rad reads in degrees like every angle on the page; its criterion is judged
+    in SI and stated in degrees (0.1 rad = 5.73°)."""
+    from workbench.report.designs import design_table
+
+    section = DesignSection("", (Column("mu_rp_peak", "peak sideslip", "rad", below=0.1),), ())
+    row, = (m for m in design_table(loop, designs, section).metrics if m.heading == "peak sideslip")
+    assert row.unit == "deg" and row.criterion == "< 5.73"  # format_number: 3 significant digits
+    mu = {"a": 0.8, "b": 1.2, "c": 0.7, "d": 1.0}  # the designs' values, read here as radians
+    assert [c.value for c in row.cells] == pytest.approx([np.degrees(mu[d]) for d in "abcd"], rel=1e-15)
+    assert [c.judgement for c in row.cells] == ["fail"] * 4  # every value is above 0.1 rad

@@ -264,6 +264,9 @@ def _check_verdict(case: Case, page: Path, text: str) -> None:
     named = re.search(r"(?:found by|by the design of) (\S+) \(seed (\d+)\)", verdict)
     assert named is not None, f"the verdict names no best run: {verdict[:300]!r}"
     solver, seed = named.group(1), int(named.group(2))
+    if not case.design:  # the verdict's run is the one the "Best solution" section shows
+        solution = text.split("\nBest solution\n", 1)[1][:300]
+        assert re.search(rf"\b{re.escape(solver)}, seed {seed}\b", solution), (solver, seed, solution)
     spec = load_spec(page.parent.parent / f"{case.spec}.toml") if case.study_budget else \
         load_spec(REPO / "problems" / f"{case.spec}.toml")
     problem = spec.build()

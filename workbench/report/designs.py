@@ -26,7 +26,7 @@ from typing import Any, Literal
 from workbench.figures import Column, DesignSection
 from workbench.problems.base import FEASIBILITY_TOL, Constraint, ControlFamily, Problem
 from workbench.report import certificates, verdict
-from workbench.report.formatting import format_number
+from workbench.report.formatting import display_unit, format_number, scaled
 from workbench.result import Result
 
 Judgement = Literal["pass", "fail"]
@@ -232,11 +232,13 @@ def _winner(problem: Problem, best: Mapping[str, Result]) -> str | None:
     return min(best, key=lambda s: problem.sign[0] * best[s].objectives[name])
 
 
-def _criteria(problem: Problem, column: Column) -> tuple[Criterion, ...]:
+def _criteria(problem: Problem, column: Column, k: float = 1.0) -> tuple[Criterion, ...]:
+    """The column's criteria, judged in SI, stated in the page's unit (``k`` from SI to it)."""
     out = []
     if column.below is not None:
-        out.append(Criterion(f"< {format_number(column.below)}", below=column.below))
-    out += [Criterion(f"{limit_text(c.lower, c.upper, c.equal)} (spec)", constraint=c)
+        out.append(Criterion(f"< {format_number(scaled(column.below, k))}", below=column.below))
+    out += [Criterion(f"{limit_text(scaled(c.lower, k), scaled(c.upper, k), scaled(c.equal, k))} (spec)",
+                      constraint=c)
             for c in problem.constraints if c.name == column.key]
     return tuple(out)
 
@@ -244,18 +246,19 @@ def _criteria(problem: Problem, column: Column) -> tuple[Criterion, ...]:
 def _metric(problem: Problem, column: Column, designs: Sequence[str], rows: Mapping[str, Mapping[str, Any]],
             best: Mapping[str, Result], winner: str | None) -> MetricRow:
     """A metric's row: the family's value of each design, else the design run's output."""
-    criteria = _criteria(problem, column)
+    unit, k = display_unit(column.unit)  # angles in degrees, as everywhere on the page
+    criteria = _criteria(problem, column, k)
     objective = next((o for o in problem.objectives[:1] if o.name == column.key), None)
     cells = []
     for d in designs:
         value = rows[d].get(column.key)
         if value is None and d in best:
             value = best[d].outputs.get(column.key)
-        judged = [c.judge(problem, value) for c in criteria]
+        judged = [c.judge(problem, value) for c in criteria]  # in SI, as the model gave them
         judgement = None if not judged or None in judged else "fail" if "fail" in judged else "pass"
-        cells.append(Cell(value, judgement, best=objective is not None and d == winner))
+        cells.append(Cell(scaled(value, k), judgement, best=objective is not None and d == winner))
     sense = ("minimise" if objective.sense == "min" else "maximise") if objective else None
-    return MetricRow(column.key, column.heading, column.unit, criteria, tuple(cells), objective=sense)
+    return MetricRow(column.key, column.heading, unit, criteria, tuple(cells), objective=sense)
 
 
 def _verdict(problem: Problem, results: Sequence[Result], usable: Mapping[str, Result],
