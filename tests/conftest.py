@@ -115,12 +115,13 @@ _PAGE_PROBE = """() => {
   const name = el => el.tagName.toLowerCase() + (el.id ? '#' + el.id : '') +
     (el.className && typeof el.className === 'string' ? '.' + el.className.split(' ').join('.') : '');
   const right = el => el.getBoundingClientRect().right;
-  const wide = [...document.body.querySelectorAll('*')]  // the outermost elements past the right edge
+  const overflow = document.documentElement.scrollWidth - window.innerWidth;
+  const wide = [...(overflow > 0 ? document.body.querySelectorAll('*') : [])]  // outermost past the edge
     .filter(el => right(el) > window.innerWidth + 0.5 && !scrolls(el))
     .filter(el => right(el.parentElement) <= window.innerWidth + 0.5)
     .slice(0, 5).map(el => `${name(el)} in ${where(el).split(' ')[0]} to ${Math.round(right(el))} px`);
   return {brokenImages: img, emptySvgs: svg, nSvgs: document.querySelectorAll('svg').length,
-          overflow: document.documentElement.scrollWidth - window.innerWidth, wide,
+          overflow, wide,
           clippedTables: clipped, plots, text: document.body.innerText};
 }"""
 

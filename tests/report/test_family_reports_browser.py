@@ -7,14 +7,16 @@ compare`` in-process once per session with tiny budgets, and each page checked b
 - no table wider than its container unless an ancestor scrolls sideways (``overflow-x`` auto/scroll);
 - every matplotlib plot has an x and a y axis label, and each label names a unit pint reads in its
   last parentheses, or is a stated dimensionless quantity (:data:`DIMENSIONLESS`);
-- the verdict is there, and where it names a best run, that run is the store's best: its objective
-  within the page's own success tolerance (10⁻⁴) of the best feasible objective of every stored run,
-  and "KKT-certified" exactly when it is a certified point (IPOPT/SLSQP ``optimal``, KKT residual
-  ≤ 10⁻⁶), so a metaheuristic tying the optimum inside the tolerance never hides the proof.
+- the verdict names a stored feasible run (the one *Best solution* shows) and, for one objective,
+  that run is the store's best: its objective within the page's own success tolerance (10⁻⁴) of the
+  best feasible objective of every stored run, and "KKT-certified" exactly when a run tied with the
+  best is a certified point (``optimal``, KKT residual ≤ 10⁻⁶), so a metaheuristic tying the optimum
+  inside the tolerance never hides the proof;
+- a design study is a design page, without the optimiser-only sections.
 
 Four cases run in the default selection (one comparison, one estimator, one front, one tractor:
-~15 s); the other families are ``slow`` (``make test-slow``), the controller designs because they
-are synthesised and judged by simulation (3–25 s each). All 14 take ~70 s of CPU.
+~16 s of CPU); the other families are ``slow`` (``make test-slow``), the controller designs because
+they are synthesised and judged by simulation (3–25 s each). All 14 take ~70 s of CPU.
 """
 
 from __future__ import annotations
@@ -39,7 +41,8 @@ RTOL = 1e-4  # the page's own success tolerance ("within 10⁻⁴ of the best kn
 KKT_TOL = 1e-6  # a KKT residual at or below this certifies a first-order point (solvers/certificate.py)
 
 # Tiny presets under the catalogue's names (so each solver keeps its fixed colour): a report
-# check, not a study. Population sizes and budgets are the smallest that still draw a history.
+# check, not a study. A spec's [study] budget, where it sets one, replaces a preset's budget (as
+# `workbench compare` does): that is why the full car's spec is copied with a smaller one.
 PRESETS = {
     "pso": 'algorithm = "pymoo.pso"\nbudget = 100\n\n[options]\npop_size = 10\n',
     "de": 'algorithm = "pymoo.de"\nbudget = 100\n\n[options]\npop_size = 10\n',
@@ -147,10 +150,19 @@ def _names_unit(label: str) -> bool:
         return False
     if unit in _DIMENSIONLESS_UNITS:
         return True
-    text = (unit.replace("²", "**2").replace("³", "**3").replace("⁴", "**4").replace("·", "*")
-            .replace(" per ", "/").replace("μ", "u"))
+    level = re.fullmatch(r"dB(?: re (.+))?", unit)  # a level and its reference: "dB re 1 s⁻²"
+    return _is_quantity(level.group(1) or "1" if level else unit)
+
+
+_SUPERSCRIPT = str.maketrans("⁰¹²³⁴⁵⁶⁷⁸⁹⁻", "0123456789-")
+
+
+def _is_quantity(text: str) -> bool:
+    """Whether pint reads ``text`` (a unit, or a number and a unit) as written in the reports:
+    superscript powers, ``·`` products, ``per`` quotients, ``μ`` prefixes."""
+    text = re.sub("[⁰¹²³⁴⁵⁶⁷⁸⁹⁻]+", lambda m: "**" + m.group(0).translate(_SUPERSCRIPT), text)
     try:
-        registry().parse_units(text)
+        registry().Quantity(text.replace("·", "*").replace(" per ", "/").replace("μ", "u"))
     except Exception:  # noqa: BLE001 - pint raises many types on text that is not a unit
         return False
     return True
@@ -182,11 +194,27 @@ def test_unit_reader_tells_units_from_words():
     # the unit check must fail on the labels the issue saw (no unit, a remark in parentheses)
     for good in ("frequency (Hz)", "PSD ((m/s²)²/Hz)", "|ab / r| (m/s² per m)", "|H| (1)",
                  "usage (–)", "x_G − 0.9811 m (mm)", "model evaluations", "μ (RP)",
-                 "front-axle load / total", "reading (row of the readings CSV)", "hypervolume (normalised)"):
+                 "front-axle load / total", "reading (row of the readings CSV)", "hypervolume (normalised)",
+                 "magnitude (dB re 1 s⁻²)", "magnitude (dB)", "phase (°)", "K (rad·s²/m)"):
         assert _names_unit(good), good
     for bad in ("understeer_error", "reading", "hypervolume (as recorded)", "seat_vtv", "β",
-                "energy margin", "drawbar pull (as recorded)"):
+                "energy margin", "drawbar pull (as recorded)", "magnitude (dB re ground)"):
         assert not _names_unit(bad), bad
+
+
+def test_verdict_check_fails_on_a_metaheuristic_named_over_the_certified_run(family_report, check_page):
+    # the issue's defect: DE, tied with IPOPT inside the tolerance, named the best and no certificate
+    case = CASES[0]
+    page = family_report(case)
+    text = check_page(page)["text"]
+    _check_verdict(case, page, text)  # the page as rendered passes
+    named = re.search(r"found by (\S+) \(seed (\d+)\)", text)
+    assert named.group(1) != "de"
+    shown = f"{named.group(1)}, seed {named.group(2)}"
+    wrong = (text.replace(named.group(0), "found by de (seed 0)").replace(shown, "de, seed 0")
+             .replace("KKT-certified", "metaheuristic only"))
+    with pytest.raises(AssertionError, match="KKT-certified|named run's value"):
+        _check_verdict(case, page, wrong)
 
 
 def test_probe_finds_clipped_tables_and_missing_axis_labels(check_page, tmp_path: Path):
@@ -207,6 +235,12 @@ def test_probe_finds_clipped_tables_and_missing_axis_labels(check_page, tmp_path
     assert drawn["axes"] == [{"x": "frequency (Hz)", "y": ""}] and drawn["caption"] == "Figure 1."
     with pytest.raises(AssertionError, match="x labels"):
         _check_plots(probe["plots"])
+    # a page wider than the viewport fails and names the element past the edge (8 px body margin)
+    wide = tmp_path / "wide" / "index.html"
+    wide.parent.mkdir()
+    wide.write_text('<!doctype html><section id="s"><div id="big" style="width:1200px">x</div></section>')
+    with pytest.raises(AssertionError, match=r"widest elements: \['div#big in #s to 1208 px'\]"):
+        check_page(wide, width=800)
 
 
 @pytest.mark.parametrize("width", WIDTHS)
@@ -260,7 +294,7 @@ def _check_plots(plots: list[dict]) -> None:
 def _check_verdict(case: Case, page: Path, text: str) -> None:
     """The verdict is on the page; a best run it names is the store's best, certified when it says so."""
     assert "\nVerdict\n" in f"\n{text}", "no verdict heading"
-    verdict = text.split("Verdict", 1)[1][:3000]
+    verdict = f"\n{text}".split("\nVerdict\n", 1)[1].split("\nProblem\n", 1)[0]
     named = re.search(r"(?:found by|by the design of) (\S+) \(seed (\d+)\)", verdict)
     assert named is not None, f"the verdict names no best run: {verdict[:300]!r}"
     solver, seed = named.group(1), int(named.group(2))
@@ -274,14 +308,15 @@ def _check_verdict(case: Case, page: Path, text: str) -> None:
         results = store.results()
     run = next((r for r in results if r.solver == solver and r.seed == seed), None)
     assert run is not None and run.ok, f"the verdict names {solver} seed {seed}, not a feasible stored run"
-    if problem.n_obj > 1:
-        return  # the reference front's run; hypervolumes are checked in test_front_distance.py
+    if problem.n_obj > 1:  # the reference is the ε-constraint front (IPOPT) whenever it has one
+        assert solver == "ipopt" or not any(r.ok for r in results if r.solver == "ipopt"), solver
+        return  # which of its runs (the largest hypervolume) is not checked here
     o = problem.objectives[0]
     values = {(r.solver, r.seed): r.objectives[o.name] for r in results if r.ok and o.name in r.objectives}
     best = (min if o.sense == "min" else max)(values.values())
     value = values[solver, seed]
-    assert abs(value - best) <= RTOL * abs(best), (solver, value, best)
-    assert format_number(value, 6) in verdict, (format_number(value, 6), verdict[:300])
+    assert abs(value - best) <= RTOL * abs(best), f"{solver} seed {seed}: {value}, the best is {best}"
+    assert format_number(value, 6) in verdict, f"the verdict does not show the named run's value {value}"
 
     def certified(r) -> bool:
         kkt = r.certificate.get("kkt_residual")
@@ -289,6 +324,7 @@ def _check_verdict(case: Case, page: Path, text: str) -> None:
 
     tied = [key for key, v in values.items() if abs(v - best) <= RTOL * abs(best)]
     any_certified = any(certified(r) for r in results if (r.solver, r.seed) in tied)
-    assert ("KKT-certified" in verdict) == any_certified, (verdict[:300], any_certified)
+    assert ("KKT-certified" in verdict) == any_certified, \
+        f"says KKT-certified: {'KKT-certified' in verdict}; a run tied with the best is: {any_certified}"
     if any_certified:
         assert certified(run), f"the verdict calls {solver} seed {seed} KKT-certified; it is not"

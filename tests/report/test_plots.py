@@ -471,3 +471,18 @@ def test_a_dashed_curve_is_a_line_in_its_own_colour(monkeypatch):
     lines = {line.get_label(): line for line in ax.get_lines()}
     assert lines["lower"].get_linestyle() == "--" and lines["lower"].get_color() == "#332288"
     assert lines["upper"].get_linestyle() == "-"
+
+
+def test_two_designs_of_one_colour_differ_in_line_style(monkeypatch):
+    """Designs keep their own colour (series_style), and two names may share one (passive and yaw_lqg do):
+    the second line of a colour is dash-dotted, never the dashed style a lower bound has."""
+    shared = series_style("passive").color
+    assert series_style("yaw_lqg").color == shared  # the collision this guards against
+    ax = _drawn_axes(monkeypatch, LinePlot(
+        "designs", {"passive": Curve([0.0, 1.0], [0.0, 1.0]), "yaw_lqg": Curve([0.0, 1.0], [1.0, 0.0]),
+                    "yaw_hinf": Curve([0.0, 1.0], [0.5, 0.5])},
+        xlabel="t (s)", ylabel="r (rad/s)", xscale="linear", yscale="linear",
+        colors={s: series_style(s).color for s in ("passive", "yaw_lqg", "yaw_hinf")}))
+    lines = {line.get_label(): line for line in ax.get_lines()}
+    assert lines["passive"].get_color() == lines["yaw_lqg"].get_color() == shared
+    assert [lines[k].get_linestyle() for k in ("passive", "yaw_lqg", "yaw_hinf")] == ["-", "-.", "-"]

@@ -250,6 +250,20 @@ _HIGHLIGHT_MARKERS = "osD^v"  # one shape per highlighted curve, in order
 _REFERENCE_COLOR = "#555555"
 
 
+_SHARED_COLOUR_LINES = ("-", "-.", ":", (0, (5, 1, 1, 1, 1, 1)))  # never "--": the dashed style's
+
+
+def _line_styles(curves: Mapping[str, object], cmap: Mapping[str, str]) -> dict[str, object]:
+    """A line style per label of ``curves`` (those of style ``"line"``): solid, except that the second,
+    third, … line of one colour (two designs whose own colours coincide) is dash-dotted, dotted, …"""
+    seen: dict[str, int] = {}
+    styles = {}
+    for label in curves:
+        k = seen[cmap[label]] = seen.get(cmap[label], -1) + 1
+        styles[label] = _SHARED_COLOUR_LINES[k % len(_SHARED_COLOUR_LINES)]
+    return styles
+
+
 @_styled
 def line_plot_svg(plot: LinePlot) -> str:
     """Draw a :class:`~workbench.figures.LinePlot` (its caption is the page's, not drawn).
@@ -259,7 +273,7 @@ def line_plot_svg(plot: LinePlot) -> str:
     ``"markers"`` as coloured markers only, ``"reference"``
     as a thin dashed grey line, ``"highlight"`` as black markers of a different
     shape each, on top. Lines and markers take ``plot.colors``, else the colour
-    cycle in order.
+    cycle in order; lines of one colour differ in line style (:func:`_line_styles`).
 
     Returns
     -------
@@ -270,9 +284,11 @@ def line_plot_svg(plot: LinePlot) -> str:
     cmap = _colors({k: c for k, c in plot.curves.items() if c.style in ("line", "dashed", "markers")},
                    plot.colors)
     shapes = itertools.cycle(_HIGHLIGHT_MARKERS)
+    lines = _line_styles({k: c for k, c in plot.curves.items() if c.style == "line"}, cmap)
     for label, curve in plot.curves.items():
         if curve.style == "line":
-            ax.plot(*_subsample(curve.x, curve.y), label=label, linewidth=1.4, color=cmap[label])
+            ax.plot(*_subsample(curve.x, curve.y), label=label, linewidth=1.4, color=cmap[label],
+                    linestyle=lines[label])
         elif curve.style == "dashed":
             ax.plot(*_subsample(curve.x, curve.y), "--", label=label, linewidth=1.2, color=cmap[label])
         elif curve.style == "markers":

@@ -672,14 +672,18 @@ def response_figures(setup: YawSetup, responses: Mapping[str, SampledResponse],
     figures = []
     for kind in setup.manoeuvres:
         tag = f"{kind}/{surface}"
-        curves = {}
-        for s, r in responses.items():
-            curves[s] = Curve(r.t, r.signals[f"{tag}/yaw_rate"])
-            curves[f"{s} reference"] = Curve(r.t, r.signals[f"{tag}/reference"], "reference")
+        curves = {s: Curve(r.t, r.signals[f"{tag}/yaw_rate"]) for s, r in responses.items()}
+        references = {s: Curve(r.t, r.signals[f"{tag}/reference"], "reference") for s, r in responses.items()}
+        first = next(iter(references.values()))
+        if all(np.array_equal(c.x, first.x) and np.array_equal(c.y, first.y) for c in references.values()):
+            references = {"reference": first}  # an open-loop steer: one reference for every design
+        else:
+            references = {f"{s} reference": c for s, c in references.items()}
         figures.append(LinePlot(f"Yaw rate in the {kind.replace('_', ' ')} on {surface} (μ = "
-                                f"{FRICTIONS[surface]:g}), each design with its neutral-steer reference "
-                                "(dashed).", curves, xlabel="time (s)", ylabel="r (rad/s)", xscale="linear",
-                                yscale="linear", colors=colors))
+                                f"{FRICTIONS[surface]:g}) with the neutral-steer reference (dashed; one per "
+                                "design when the driver steers in closed loop).", curves | references,
+                                xlabel="time (s)", ylabel="r (rad/s)", xscale="linear", yscale="linear",
+                                colors=colors))
         t = next(iter(responses.values())).t
         limit = {f"limit ±{setup.sideslip_limit:g} rad": Curve([t[0], t[-1], np.nan, t[0], t[-1]],
                                                               [setup.sideslip_limit] * 2 + [np.nan]
