@@ -133,8 +133,9 @@ def visible_numbers(fragment: str) -> list[str]:
 
 def test_a_design_study_gets_a_design_page(page: str):
     assert "Design comparison · 4 designs · 4 runs" in page
-    for optimiser_only in ("Success", "p vs best median", "Targets reached by model evaluations", "Evals to target",
-                           "vs model evaluations", "Where the optimum lies", "best value a metaheuristic",
+    for optimiser_only in ("Success", "p vs best median", "Targets reached by model evaluations",
+                           "Evals to target", "vs model evaluations", "Where the optimum lies",
+                           "best value a metaheuristic",
                            "Decision variables", "None besides the variable bounds"):
         assert optimiser_only not in page, optimiser_only
     assert page.index('id="verdict"') < page.index('id="problem"') < page.index('id="designs"') \

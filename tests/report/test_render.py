@@ -147,8 +147,9 @@ def test_a_design_section_renders_its_table_and_figures(single_problem, single_r
     # slsqp has no seed (—); the GA seed-0 run's distance is (0.75-1)² + (1.75-2)² + 0.5
     assert ('<tr><th>distance <span class="muted">(minimise)</span></th><td>m²</td><td class="criterion">'
             '</td><td class="num best">0.625</td><td class="num">0.625</td></tr>') in designs
-    assert '<tr><th>seed</th><td></td><td class="criterion"></td><td class="num">—</td><td class="num">0</td>' \
-        in designs
+    seed_row = ('<tr><th>seed</th><td></td><td class="criterion"></td><td class="num">—</td>'
+                '<td class="num">0</td>')
+    assert seed_row in designs
     assert '<td class="criterion">≤ 2.5 (spec)</td><td class="num pass">2.5' in designs
     assert designs.count("<svg") == 1 and "Seeds drawn.</figcaption>" in designs
     # numbering continues after the comparison's figures (convergence, ECDF), then the best run's
