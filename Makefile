@@ -40,12 +40,12 @@ bench: $(STAMP)
 	    continue; fi; \
 	  echo "== $$b"; $(BIN)/python $$b || exit 1; done
 
-# docs/img/*.png for the README: a few reports with small budgets, their first screen (~1 min)
+# docs/img/*.png for the README: three reports with small budgets, one screen each (< 1 min)
 screenshots: $(STAMP) browser
 	$(BIN)/python docs/screenshots.py
 
 lint: $(STAMP)
-	$(BIN)/ruff check workbench tests benchmarks
+	$(BIN)/ruff check workbench tests benchmarks docs/screenshots.py
 
 clean:
 	rm -rf $(VENV) reports/*/

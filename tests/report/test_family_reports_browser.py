@@ -16,7 +16,7 @@ compare`` in-process once per session with tiny budgets, and each page checked b
 
 Four cases run in the default selection (one comparison, one estimator, one front, one tractor:
 ~16 s of CPU); the other families are ``slow`` (``make test-slow``), the controller designs because
-they are synthesised and judged by simulation (3–25 s each). All 14 take ~70 s of CPU.
+they are synthesised and judged by simulation (3–25 s each). All 14 take ~85 s of CPU.
 """
 
 from __future__ import annotations

@@ -152,7 +152,8 @@ class CogIdentification(EstimatorFamily):
         solvers = solver_table(est, results)
         return DesignSection(estimate_intro(est), estimate_columns(est.level), estimate_rows(est),
                              (fit_table(est), correlation_table(est), *residual_plots(r, est),
-                              *([solvers] if solvers else [])), title="Estimate")
+                              *([solvers] if solvers else [])), title="Estimate", row_heading="Unknown",
+                             transpose=False)
 
     def figures(self, problem: Problem, x_best: Mapping[str, float]) -> list[LinePlot]:
         """Side and plan views with the confidence ellipse and their close-ups in mm (equal aspect,

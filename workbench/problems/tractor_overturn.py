@@ -100,5 +100,5 @@ class TractorOverturn(Family):
         curves["optimum"] = Curve([v["speed"]], [best], "highlight")
         return [LinePlot("Overturn energy margin 1 − KE/ΔPE vs speed over the obstacle for several side "
                          "slopes (below 0 the tractor overturns); the optimum marked.",
-                         curves, xlabel="speed (m/s)", ylabel="energy margin", xscale="linear",
+                         curves, xlabel="speed (m/s)", ylabel="energy margin (1)", xscale="linear",
                          yscale="linear")]

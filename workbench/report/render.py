@@ -25,7 +25,7 @@ from markupsafe import Markup
 
 from workbench import __version__
 from workbench.figures import Figure
-from workbench.problems.base import Problem
+from workbench.problems.base import Objective, Problem
 from workbench.report import certificates, designs, statistics, verdict
 from workbench.report import provenance as environments
 from workbench.report.formatting import data_value, display_unit, format_number, format_unit, scaled
@@ -413,10 +413,14 @@ def _history_sense(problem: Problem) -> str:
 
 def _history_label(problem: Problem) -> str:
     if problem.n_obj > 1:
-        return "feasible-front hypervolume (as recorded)"
-    o = problem.objectives[0]
-    unit = format_unit(o.unit or _unit({x.name: x for x in problem.family.outputs}, o.name))
-    return f"{o.name} ({unit})" if unit else o.name
+        return "feasible-front hypervolume, as recorded (1)"
+    return _objective_label(problem, problem.objectives[0])
+
+
+def _objective_label(problem: Problem, objective: Objective) -> str:
+    """An objective's axis label with its unit, ``(1)`` for a dimensionless one."""
+    unit = format_unit(objective.unit or _unit({x.name: x for x in problem.family.outputs}, objective.name))
+    return f"{objective.name} ({unit or 1})"
 
 
 def _pareto_figure(problem: Problem, results: Sequence[Result], reference: str | None) -> tuple[str, Markup]:
@@ -429,11 +433,7 @@ def _pareto_figure(problem: Problem, results: Sequence[Result], reference: str |
             fronts.setdefault(r.solver, []).append(statistics.front(problem, r))
             hvs.setdefault(r.solver, []).append(hv)
     best = {s: int(np.argmax(v)) for s, v in hvs.items()}
-    outputs = {o.name: o for o in problem.family.outputs}
-    labels = []
-    for o in problem.objectives[:3]:
-        unit = format_unit(o.unit or _unit(outputs, o.name))
-        labels.append(f"{o.name} ({unit})" if unit else o.name)
+    labels = [_objective_label(problem, o) for o in problem.objectives[:3]]
     base = _baseline_outputs(problem)
     baseline = [base[o.name] for o in problem.objectives] if base else None
     caption = ("Pareto fronts: each run's front (faint), each solver's best run by "
