@@ -248,3 +248,26 @@ def test_an_epsilon_sweep_with_acceptable_subproblems_is_acceptable():
     F = np.array([[p["objectives"]["s"], p["objectives"]["f2"]] for p in r.pareto])
     # radius <= 1e-4 (feasibility, as above) moves s by <= 1.5e-4 and f2 by <= 4.1e-4 (measured 4e-9)
     np.testing.assert_allclose(F, np.tile([0.0, 4.0], (len(F), 1)), atol=5e-4)
+
+
+def test_a_converged_claim_the_kkt_check_contradicts_is_not_optimal():
+    """A local solver that says it converged at a point the independent KKT check finds far from
+    stationary (SLSQP stopping on its ftol 3 g short of a ballast bound did this) gives a feasible run,
+    not an optimal one. x² + y² on [-1, 1]² claimed at (0.5, 0): the gradient (1, 0) has no active
+    bound to balance it, so the residual is of order 1 (the check's scale), far above CLAIM_TOL."""
+    from workbench.solvers.certificate import CLAIM_TOL
+
+    problem = Problem("claim", Quadratic(), {}, [Variable("x", -1.0, 1.0), Variable("y", -1.0, 1.0)],
+                      [Objective("f1")], [])
+
+    def claims(u0, budget, at=(0.75, 0.5)):  # box units: x = 0.5, y = 0
+        return nlp.LocalRun(np.array(at), 1, converged=True, out_of_budget=False, message="claims success")
+
+    r = nlp._single(problem, SolverPreset("slsqp", "scipy.slsqp", budget=10), 0, claims, {"starts": 1,
+                    "sampling": "lhs"})
+    assert r.certificate["kkt_residual"] > CLAIM_TOL
+    assert r.status == "feasible" and "KKT check at the point fails" in r.message
+    # at the true minimum the same claim is believed (residual 0 there, exactly stationary)
+    r = nlp._single(problem, SolverPreset("slsqp", "scipy.slsqp", budget=10), 0,
+                    lambda u0, budget: claims(u0, budget, at=(0.5, 0.5)), {"starts": 1, "sampling": "lhs"})
+    assert r.status == "optimal" and r.certificate["kkt_residual"] <= KKT_TOL

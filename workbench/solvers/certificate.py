@@ -37,6 +37,11 @@ from workbench.problems.base import Problem, Symbolic
 
 ACTIVE_TOL = 1e-6  # a constraint row or bound within this (normalised) distance is active
 KKT_TOL = 1e-6  # kkt_residual at or below this proves a first-order point (status "optimal")
+# A solver's own "converged" is believed up to this kkt_residual: above it the independent check finds
+# the point far from stationary (SLSQP stopping on its ftol 3 g short of a bound it has not reached:
+# residual 0.5), and the run is "feasible", not "optimal". 1000 × KKT_TOL leaves room for the ordinary
+# slack of a converged solve (SLSQP's 1e-6 … 1e-4 at a well-scaled optimum).
+CLAIM_TOL = 1e-3
 SYMBOLIC_ERRORS = (TypeError, NotImplementedError, RuntimeError, AttributeError)
 
 

@@ -48,7 +48,7 @@ import numpy as np
 from workbench.problems.base import Constraint, Family, Objective, Output, Parameter, Problem
 from workbench.result import IPOPT_ACCEPTABLE, Result, Status
 from workbench.solvers.base import Option, SolverPreset, make_result, register, resolve_options
-from workbench.solvers.certificate import KKT_TOL, ipopt_report, kkt, symbolic_or_reason
+from workbench.solvers.certificate import CLAIM_TOL, KKT_TOL, ipopt_report, kkt, symbolic_or_reason
 from workbench.solvers.history import Recorder, nondominated, violation
 
 FRONT_TOL = 1e-8  # front points closer than this (relative to the front's extent) are one point
@@ -129,13 +129,15 @@ def _certified(run: LocalRun, certificate: dict[str, Any]) -> Status | None:
     ``"acceptable"`` when the solver stopped at its looser acceptable tolerances (IPOPT's
     ``Solved_To_Acceptable_Level``), even with a small KKT residual: it could not reach the
     tolerance it was asked for, which points to a degenerate or flat optimum. ``"optimal"`` when it
-    converged, or the KKT certificate proves a first-order point (``kkt_residual <= KKT_TOL``). None
-    otherwise.
+    converged and the KKT check does not contradict it (``kkt_residual <= CLAIM_TOL``), or the KKT
+    certificate proves a first-order point (``kkt_residual <= KKT_TOL``). None otherwise.
     """
     if run.acceptable:
         return "acceptable"
     residual = certificate.get("kkt_residual")
-    return "optimal" if run.converged or (residual is not None and residual <= KKT_TOL) else None
+    if residual is not None and residual <= KKT_TOL:
+        return "optimal"
+    return "optimal" if run.converged and (residual is None or residual <= CLAIM_TOL) else None
 
 
 def _single(problem: Problem, preset: SolverPreset, seed: int, local: LocalSolver,
@@ -153,6 +155,9 @@ def _single(problem: Problem, preset: SolverPreset, seed: int, local: LocalSolve
         status = proved
     else:
         status = "budget" if best.out_of_budget else "feasible"
+    if best.converged and status == "feasible":
+        note = "; ".join(n for n in (f"the KKT check at the point fails (residual "
+                                     f"{certificate['kkt_residual']:.3g}): not certified optimal", note) if n)
     message = "; ".join(m for m in (best.message, note) if m)
     return make_result(problem, preset, seed, x=x, status=status,
                        n_evaluations=recorder.n_eval, history=recorder.history(),
