@@ -218,3 +218,21 @@ def test_a_comparison_shows_an_angle_variable_in_degrees(presets, tmp_path: Path
     (slope,) = v.variables
     assert (slope.unit, slope.value, slope.baseline, slope.at_bound) == ("deg", 0.0, pytest.approx(10.0),
                                                                          "lower")
+
+
+def test_an_angle_objective_reads_in_degrees_in_the_verdict(presets, tmp_path: Path):
+    """The verdict's best value and the change from the baseline of an objective declared in rad are in
+    degrees like the rest of the page (the yaw designs' peak sideslip read 0.0449 rad beside a criterion
+    in degrees); tan β = 0.8 / 0.9 for tractor_overturn's static tip slope: 41.63°."""
+    from dataclasses import replace
+
+    problem = load_spec("problems/tractor_overturn_speed.toml").build()
+    problem = replace(problem, objectives=[Objective("static_tip_slope", "max")], constraints=[])
+    runs = [make_result(problem, PRESETS["ga"], 0, x=[2.5], status="feasible", n_evaluations=10,
+                        history=[[10, float(np.arctan(0.8 / 0.9))]])]
+    v = judge(problem, runs, gradient=())
+    assert v.objective.unit == "deg"
+    assert v.objective.value == pytest.approx(np.degrees(np.arctan(0.8 / 0.9)), rel=1e-12)
+    html = render_comparison(problem, runs, tmp_path / "tip", presets).read_text()
+    verdict_text = re.sub(r"<[^>]+>", "", re.search(r'<section id="verdict">.*?</section>', html, re.S).group(0))
+    assert f"{np.degrees(np.arctan(0.8 / 0.9)):.4f}" in verdict_text and "°" in verdict_text

@@ -168,7 +168,8 @@ def verdict(problem: Problem, results: Sequence[Result], best: Result | None, *,
         return Verdict(multi=True, best=best_line, variables=[], active=[], warnings=warnings,
                        reference=reference, fronts=_fronts(table, runs))
     o = problem.objectives[0]
-    objective = ValueLine(o.name, o.unit or outputs.get(o.name, ""), best_line.value, baseline.get(o.name),
+    shown, k = display_unit(o.unit or outputs.get(o.name, ""))  # angles in degrees, as on the whole page
+    objective = ValueLine(o.name, shown, scaled(best_line.value, k), scaled(baseline.get(o.name), k),
                           change_pct(best_line.value, baseline.get(o.name)))
     if best.design is not None:  # controller designs: no target to race to, no variables tuned
         return Verdict(multi=False, best=best_line, objective=objective, warnings=warnings)
@@ -236,8 +237,9 @@ def _run_warnings(problem: Problem, results: Sequence[Result],
     for v in problem.variables:
         xs = [r.x[v.name] for r in winners if v.name in r.x]
         if len(xs) > 1 and max(xs) - min(xs) > NON_UNIQUE_SPREAD * (v.upper - v.lower):
-            spread.append(f"{v.name} from {format_number(min(xs))} to {format_number(max(xs))} {v.unit}"
-                          .rstrip())
+            unit, k = display_unit(v.unit)
+            spread.append(f"{v.name} from {format_number(scaled(min(xs), k))} to "
+                          f"{format_number(scaled(max(xs), k))} {unit}".rstrip())
     if spread:
         out.append(Flag("non-unique", "Non-unique optimum: runs within 10⁻⁴ of the best value lie at "
                            "clearly different points (" + "; ".join(spread) + "): a ridge or several "
@@ -271,9 +273,11 @@ def _limit_warnings(problem: Problem, best: Result) -> list[Flag]:
         side = o.limit.crossed(value)
         if side is None:
             continue
-        unit = f" {o.unit}" if o.unit else ""
+        shown, k = display_unit(o.unit)
+        unit = f" {shown}" if shown else ""
         bound, verb = (o.limit.upper, "exceeds") if side == "above" else (o.limit.lower, "is below")
-        out.append(Flag("engineering-limit", f"{o.name} = {format_number(value)}{unit} {verb} "
-                                             f"{format_number(bound)}{unit}, which the spec does not bound: "
+        crossing = (f"{o.name} = {format_number(scaled(value, k))}{unit} {verb} "
+                    f"{format_number(scaled(bound, k))}{unit}")
+        out.append(Flag("engineering-limit", f"{crossing}, which the spec does not bound: "
                                              f"{o.limit.why} ({o.limit.source})."))
     return out
