@@ -30,7 +30,7 @@ import pytest
 
 from tests.conftest import REPO, call_cli
 from workbench.figures import LinePlot, curves_of
-from workbench.report.formatting import format_number
+from workbench.report.formatting import display_unit, format_number
 from workbench.report.plots import line_plot_svg
 from workbench.spec import load_spec
 from workbench.store import Store
@@ -316,7 +316,9 @@ def _check_verdict(case: Case, page: Path, text: str) -> None:
     best = (min if o.sense == "min" else max)(values.values())
     value = values[solver, seed]
     assert abs(value - best) <= RTOL * abs(best), f"{solver} seed {seed}: {value}, the best is {best}"
-    assert format_number(value, 6) in verdict, f"the verdict does not show the named run's value {value}"
+    outputs = {x.name: x for x in problem.family.outputs}
+    _, k = display_unit(o.unit or getattr(outputs.get(o.name), "unit", ""))  # angles read in degrees
+    assert format_number(value * k, 6) in verdict, f"the verdict does not show the named run's value {value}"
 
     def certified(r) -> bool:
         kkt = r.certificate.get("kkt_residual")

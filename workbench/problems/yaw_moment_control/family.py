@@ -685,20 +685,22 @@ def response_figures(setup: YawSetup, responses: Mapping[str, SampledResponse],
                                 xlabel="time (s)", ylabel="r (rad/s)", xscale="linear", yscale="linear",
                                 colors=colors))
         t = next(iter(responses.values())).t
-        limit = {f"limit ±{setup.sideslip_limit:g} rad": Curve([t[0], t[-1], np.nan, t[0], t[-1]],
-                                                              [setup.sideslip_limit] * 2 + [np.nan]
-                                                              + [-setup.sideslip_limit] * 2, "reference")}
+        bound = np.degrees(setup.sideslip_limit)  # angles drawn in degrees, as the report shows them
+        limit = {f"limit ±{bound:.3g}°": Curve([t[0], t[-1], np.nan, t[0], t[-1]],
+                                               [bound] * 2 + [np.nan] + [-bound] * 2, "reference")}
         figures.append(LinePlot(f"Sideslip in the {kind.replace('_', ' ')} on {surface}; the sideslip limit "
-                                f"(dashed) is ±{setup.sideslip_limit:g} rad.",
-                                {s: Curve(r.t, r.signals[f"{tag}/sideslip"]) for s, r in responses.items()}
-                                | limit, xlabel="time (s)", ylabel="β (rad)", xscale="linear",
+                                f"(dashed) is ±{bound:.3g}° ({setup.sideslip_limit:g} rad).",
+                                {s: Curve(r.t, np.degrees(r.signals[f"{tag}/sideslip"]))
+                                 for s, r in responses.items()}
+                                | limit, xlabel="time (s)", ylabel="β (°)", xscale="linear",
                                 yscale="linear", colors=colors))
     if "sine_with_dwell" in setup.manoeuvres:
         tag = f"sine_with_dwell/{surface}"
         figures.append(LinePlot(f"β–β̇ phase plane in the sine with dwell on {surface}: a trajectory that "
                                 "leaves the origin's neighbourhood is a vehicle losing its stability.",
-                                {s: Curve(r.signals[f"{tag}/sideslip"], r.signals[f"{tag}/sideslip_rate"])
-                                 for s, r in responses.items()}, xlabel="β (rad)", ylabel="β̇ (rad/s)",
+                                {s: Curve(np.degrees(r.signals[f"{tag}/sideslip"]),
+                                          np.degrees(r.signals[f"{tag}/sideslip_rate"]))
+                                 for s, r in responses.items()}, xlabel="β (°)", ylabel="β̇ (°/s)",
                                 xscale="linear", yscale="linear", colors=colors))
         for wheel in WHEELS:
             figures.append(LinePlot(f"Friction-ellipse use of the {wheel.replace('_', ' ')} tyre in the sine "
@@ -708,9 +710,10 @@ def response_figures(setup: YawSetup, responses: Mapping[str, SampledResponse],
                                     ylabel="usage (–)", xscale="linear", yscale="linear", colors=colors))
     figures.append(LinePlot(f"Understeer characteristic on {setup.surfaces[0]}: road-wheel steer against "
                             f"lateral acceleration in a slowly increasing steer at {setup.speed:.4g} m/s "
-                            "(a neutral-steer vehicle has slope L / V²).",
+                            "(a neutral-steer vehicle has slope L / V², here in degrees).",
                             {s: Curve(r.signals["understeer/lateral_acceleration"],
-                                      r.signals["understeer/steer"]) for s, r in responses.items()},
-                            xlabel="a_y (m/s²)", ylabel="δ (rad)", xscale="linear", yscale="linear",
+                                      np.degrees(r.signals["understeer/steer"]))
+                             for s, r in responses.items()},
+                            xlabel="a_y (m/s²)", ylabel="δ (°)", xscale="linear", yscale="linear",
                             colors=colors))
     return figures
