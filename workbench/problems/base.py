@@ -212,13 +212,14 @@ STATIC_DEFLECTION_LIMIT = EngineeringLimit(
 #: Road holding: the RMS dynamic tyre load over the static wheel load.
 TYRE_LOAD_RATIO_LIMIT = EngineeringLimit(
     upper=1.0, why="an RMS dynamic tyre load above the static load: a Gaussian load leaves the ground "
-                   "Φ(−1) = 16 % of the time (road-holding designs keep the ratio near 1/3)",
+                   "Φ(−1) = 16 % of the time",
     source="Mitschke & Wallentowitz (2014), Dynamik der Kraftfahrzeuge, 5th ed., Springer, road holding")
 #: Tractors: the share of the weight left on the front (steered) axle under drawbar load.
 STEERING_LOAD_LIMIT = EngineeringLimit(
     lower=0.2, why="with less than 20 % of the weight on the front axle the tractor loses steering control "
                    "(and nears the front lifting: rearward overturn)",
-    source="Goering & Hansen (2004), Engine and Tractor Power, 4th ed., ASAE: weight transfer and ballasting")
+    source="the implement and tractor makers' ballasting rule, front-axle load at least 20 % of the "
+           "tractor's weight (e.g. Sulky, Cultiline VR owner's manual, start-up)")
 
 
 @dataclass(frozen=True)
