@@ -486,7 +486,8 @@ class YawMomentControl(ControlFamily):
 DESIGN_COLUMNS = tuple(Column(key, heading, unit, below=1.0 if key.startswith("mu_") else None)
                        for key, heading, unit in (
     ("hinf_norm", "H∞ nominal", ""), ("mu_rs_peak", "μ RS peak (grid)", ""),
-    ("mu_rp_peak", "μ RP peak (grid)", ""), ("tracking_rms", "RMS r error", "rad/s"),
+    ("mu_rp_peak", "μ RP peak (grid)", ""), ("mu_rp_nominal_speed", "μ RP peak (nominal speed)", ""),
+    ("tracking_rms", "RMS r error", "rad/s"),
     ("peak_sideslip", "peak |β|", "rad"), ("peak_yaw_rate_error", "peak |r − r_ref|", "rad/s"),
     ("spins", "spins", ""), ("cones_hit", "cones hit", ""), ("fmvss126_failures", "FMVSS 126 fails", ""),
     *((f"swd_ratio_1s_{s}", f"SWD ratio 1 s, {s}", "") for s in ("dry_road", "wet_grass", "loose_soil")),
@@ -495,7 +496,8 @@ DESIGN_COLUMNS = tuple(Column(key, heading, unit, below=1.0 if key.startswith("m
 DESIGN_INTRO = (
     "The best run of each solver, measured on one loop: the linear bicycle at {speed:.4g} m/s for the norms "
     "(H∞: the nominal weighted loop; μ: upper bounds with the cornering stiffnesses uncertain, the "
-    "largest upper bound over the speed grid; < 1 holds for the whole set) and the nonlinear 9-DOF vehicle "
+    "largest upper bound over the speed grid, and at the nominal speed alone, where a μ-synthesis certifies "
+    "its design; < 1 holds for the whole set) and the nonlinear 9-DOF vehicle "
     "with Dugoff tyres for the rest, the controller sampled every {sample:g} ms (zero-order hold), its "
     "demand saturated at {moment:.4g} N m and realised by differential braking, in the ISO 7401 step steer, "
     "the FMVSS 126 sine with dwell (6.5 A, coasting) and the ISO 3888-1 double lane change on {surfaces}. "
