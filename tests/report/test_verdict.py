@@ -234,5 +234,6 @@ def test_an_angle_objective_reads_in_degrees_in_the_verdict(presets, tmp_path: P
     assert v.objective.unit == "deg"
     assert v.objective.value == pytest.approx(np.degrees(np.arctan(0.8 / 0.9)), rel=1e-12)
     html = render_comparison(problem, runs, tmp_path / "tip", presets).read_text()
-    verdict_text = re.sub(r"<[^>]+>", "", re.search(r'<section id="verdict">.*?</section>', html, re.S).group(0))
+    section = re.search(r'<section id="verdict">.*?</section>', html, re.S).group(0)
+    verdict_text = re.sub(r"<[^>]+>", "", section)
     assert f"{np.degrees(np.arctan(0.8 / 0.9)):.4f}" in verdict_text and "°" in verdict_text
