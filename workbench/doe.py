@@ -1,0 +1,107 @@
+"""Designs of experiments: where to evaluate a model in a box, a generic tool that knows no vehicle.
+
+Every design is drawn in the unit cube ``[0, 1]^d`` (:func:`unit_points`) and mapped to the bounds of
+the variables (:func:`scaled`):
+
+``full_factorial``
+    Every combination of evenly spaced levels per variable, both ends included.
+``latin_hypercube``
+    McKay, Beckman & Conover (1979), *Technometrics* 21, 239–245: each of the ``n`` equal strata of
+    every variable holds exactly one point (``scipy.stats.qmc.LatinHypercube``).
+``sobol``
+    Sobol' (1967) with Owen's scrambling (Owen 1998, *J. Complexity* 14, 466–489;
+    ``scipy.stats.qmc.Sobol``): a power of two of points is a (t, m, d)-net, so every elementary
+    dyadic interval of each variable holds the same number of points. Other sizes lose that balance
+    and are refused.
+``halton``
+    Halton (1960) with scrambled digits (``scipy.stats.qmc.Halton``): variable ``j`` is the van der
+    Corput sequence in the ``j``-th prime base.
+
+The designs are deterministic given ``seed``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Literal, get_args
+
+import numpy as np
+from scipy.stats import qmc
+
+__all__ = ["KINDS", "Kind", "full_factorial", "scaled", "unit_points"]
+
+Kind = Literal["full_factorial", "latin_hypercube", "sobol", "halton"]
+KINDS: tuple[str, ...] = get_args(Kind)
+
+
+def full_factorial(levels: Sequence[int]) -> np.ndarray:
+    """Every combination of ``levels[j]`` evenly spaced values of variable ``j`` in ``[0, 1]``, ends
+    included (one level: the centre), the last variable varying fastest; shape ``(∏ levels, d)``."""
+    levels = [int(k) for k in levels]
+    if not levels or any(k < 1 for k in levels):
+        raise ValueError(f"a full factorial needs at least one level per variable, got {levels}")
+    axes = [np.linspace(0.0, 1.0, k) if k > 1 else np.array([0.5]) for k in levels]
+    grid = np.meshgrid(*axes, indexing="ij")
+    return np.stack([g.ravel() for g in grid], axis=1)
+
+
+def unit_points(kind: str, d: int, n: int | None = None, seed: int = 0,
+                levels: Sequence[int] | None = None) -> np.ndarray:
+    """The points of a design of ``kind`` (:data:`KINDS`) in ``[0, 1]^d``, shape ``(n, d)``.
+
+    Parameters
+    ----------
+    kind
+        ``"full_factorial"`` (takes ``levels``, one count per variable) or a sampling design
+        (``"latin_hypercube"``, ``"sobol"``, ``"halton"``: take ``n`` and ``seed``).
+    d
+        Number of variables, ≥ 1.
+    n
+        Number of points of a sampling design; for ``"sobol"`` a power of two.
+    seed
+        Seed of the randomisation (scrambling, stratum positions), ≥ 0.
+    levels
+        Levels per variable of a full factorial (``len(levels) == d``).
+
+    Raises
+    ------
+    ValueError
+        One line saying what is wrong and what is allowed.
+    """
+    if kind not in KINDS:
+        raise ValueError(f"design kind {kind!r} is not one of {', '.join(KINDS)}")
+    if int(d) != d or d < 1:
+        raise ValueError(f"a design needs at least one variable, got {d}")
+    if kind == "full_factorial":
+        if levels is None or len(levels) != d:
+            raise ValueError(f"a full factorial needs one level count per variable ({d}), got {levels}")
+        return full_factorial(levels)
+    if n is None or int(n) != n or n < 1:
+        raise ValueError(f"a {kind} design needs a number of points n ≥ 1, got {n}")
+    if int(seed) != seed or seed < 0:
+        raise ValueError(f"a design's seed must be an integer ≥ 0, got {seed}")
+    n, seed = int(n), int(seed)
+    if kind == "latin_hypercube":
+        return qmc.LatinHypercube(d=d, seed=seed).random(n)
+    if kind == "sobol":
+        m = math.log2(n)
+        if m != int(m):
+            low, high = 2 ** math.floor(m), 2 ** math.ceil(m)
+            raise ValueError(f"a Sobol' design keeps its balance only with a power of two of points: "
+                             f"got {n}, use {low} or {high}")
+        return qmc.Sobol(d=d, scramble=True, seed=seed).random_base2(int(m))
+    return qmc.Halton(d=d, scramble=True, seed=seed).random(n)
+
+
+def scaled(points: np.ndarray, lower: Sequence[float], upper: Sequence[float]) -> np.ndarray:
+    """Unit-cube ``points`` (shape ``(n, d)``) mapped to the box ``lower ≤ x ≤ upper``: 0 to
+    ``lower``, 1 to ``upper``, linear in between."""
+    lo, hi = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    points = np.asarray(points, dtype=float)
+    if points.ndim != 2 or lo.shape != hi.shape or lo.shape != (points.shape[1],):
+        raise ValueError(f"points of shape {points.shape} need one lower and upper bound per column, "
+                         f"got {lo.shape} and {hi.shape}")
+    if not (np.isfinite(lo).all() and np.isfinite(hi).all() and (lo < hi).all()):
+        raise ValueError(f"a design's bounds must be finite with lower < upper, got {lo} … {hi}")
+    return lo + points * (hi - lo)
