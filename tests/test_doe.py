@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 from scipy.stats import qmc
 
-from workbench.doe import full_factorial, scaled, unit_points
+from workbench.doe import full_factorial, read_points, scaled, unit_points
+from workbench.problems.base import Variable
 
 
 def counts(x: np.ndarray, cells: int) -> np.ndarray:
@@ -95,3 +96,38 @@ def test_bad_input_is_one_line(call, message):
     with pytest.raises(ValueError) as info:
         call()
     assert message in str(info.value) and "\n" not in str(info.value)
+
+
+VARIABLES = (Variable("load", 2000.0, 6000.0, "N"), Variable("slip", 0.0, 0.5, ""))
+
+
+def test_a_csv_design_is_read_in_si_in_the_variables_order(tmp_path):
+    """Columns in any order, units converted: 2.5 kN is 2500 N, a slip column without a unit is the
+    variable's own (dimensionless) unit; 20 % reads as 0.2 through pint's percent."""
+    path = tmp_path / "points.csv"
+    path.write_text("slip [percent],load [kN]\n20,2.5\n\n35,6\n")
+    # 35 × 0.01 is 0.35 to one rounding of the product (percent's factor is the double nearest 0.01)
+    np.testing.assert_allclose(read_points(path, VARIABLES), [[2500.0, 0.2], [6000.0, 0.35]], rtol=1e-15)
+    path.write_text("load,slip\n3000,0.1\n")
+    assert read_points(path, VARIABLES).tolist() == [[3000.0, 0.1]]
+
+
+@pytest.mark.parametrize("text, message", [
+    ("", "empty; expected a header naming load, slip"),
+    ("load [kN]\n3\n", "the header names load; expected each of load, slip once"),
+    ("load [kN],slip,load\n3,0.1,3\n", "expected each of load, slip once"),
+    ("load [kg],slip\n3,0.1\n", "column load: '1 kg' has dimension [mass]"),
+    ("load [kN],slip\n3\n", "row 2 has 1 values; the header has 2"),
+    ("load [kN],slip\n3,abc\n", "row 2, column slip: 'abc' is not a number"),
+    ("load [kN],slip\n7,0.1\n", "row 2, column load: 7000 N is not a finite value within the variable's "
+                                "bounds 2000 … 6000 N"),
+    ("load [kN],slip\nnan,0.1\n", "row 2, column load: nan N is not a finite value"),
+    ("load kN,slip\n3,0.1\n", "header cell 'load kN' is not 'name' or 'name [unit]'"),
+])
+def test_a_bad_csv_design_is_one_line_naming_the_file(tmp_path, text, message):
+    path = tmp_path / "points.csv"
+    path.write_text(text)
+    with pytest.raises(ValueError) as info:
+        read_points(path, VARIABLES)
+    assert str(info.value).startswith(f"{path}: ") and message in str(info.value), str(info.value)
+    assert "\n" not in str(info.value)

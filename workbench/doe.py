@@ -17,19 +17,28 @@ the variables (:func:`scaled`):
     Halton (1960) with scrambled digits (``scipy.stats.qmc.Halton``): variable ``j`` is the van der
     Corput sequence in the ``j``-th prime base.
 
-The designs are deterministic given ``seed``.
+The designs are deterministic given ``seed``. :func:`read_points` reads a design someone else chose
+from a CSV file whose header names each variable with its unit.
 """
 
 from __future__ import annotations
 
+import csv
 import math
+import re
 from collections.abc import Sequence
-from typing import Literal, get_args
+from pathlib import Path
+from typing import TYPE_CHECKING, Literal, get_args
 
 import numpy as np
 from scipy.stats import qmc
 
-__all__ = ["KINDS", "Kind", "full_factorial", "scaled", "unit_points"]
+from workbench.units import to_si
+
+if TYPE_CHECKING:
+    from workbench.problems.base import Variable
+
+__all__ = ["KINDS", "Kind", "full_factorial", "read_points", "scaled", "unit_points"]
 
 Kind = Literal["full_factorial", "latin_hypercube", "sobol", "halton"]
 KINDS: tuple[str, ...] = get_args(Kind)
@@ -105,3 +114,65 @@ def scaled(points: np.ndarray, lower: Sequence[float], upper: Sequence[float]) -
     if not (np.isfinite(lo).all() and np.isfinite(hi).all() and (lo < hi).all()):
         raise ValueError(f"a design's bounds must be finite with lower < upper, got {lo} … {hi}")
     return lo + points * (hi - lo)
+
+
+_HEADER = re.compile(r"\s*([A-Za-z_][A-Za-z0-9_]*)\s*(?:\[([^\]]*)\])?\s*")  # name [unit]
+
+
+def read_points(path: Path, variables: Sequence[Variable]) -> np.ndarray:
+    """The points of a CSV file, one row per point, in SI and in the order of ``variables``.
+
+    The header names every variable once, with its unit in brackets (``load [kN], slip``: no bracket,
+    the variable's own unit); columns may come in any order. Every value is converted to the
+    variable's unit (pint, :func:`workbench.units.to_si`) and must be finite and within the
+    variable's bounds.
+
+    Raises
+    ------
+    ValueError
+        One line naming the file, the row or column, what is wrong and what is allowed.
+    """
+    path = Path(path)
+    names = [v.name for v in variables]
+    try:
+        with path.open(newline="", encoding="utf-8") as f:
+            rows = [r for r in csv.reader(f) if any(c.strip() for c in r)]
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{path}: cannot be read as a UTF-8 CSV file ({exc.__class__.__name__})") from None
+    if not rows:
+        raise ValueError(f"{path}: empty; expected a header naming {', '.join(names)} and one row per point")
+    columns = []
+    for cell in rows[0]:
+        match = _HEADER.fullmatch(cell)
+        if match is None:
+            raise ValueError(f"{path}: header cell {cell!r} is not 'name' or 'name [unit]'")
+        columns.append((match.group(1), (match.group(2) or "").strip()))
+    heads = [c for c, _ in columns]
+    if sorted(heads) != sorted(names):
+        raise ValueError(f"{path}: the header names {', '.join(heads)}; expected each of "
+                         f"{', '.join(names)} once")
+    by_name = {v.name: v for v in variables}
+    factors = []
+    for name, unit in columns:
+        v = by_name[name]
+        try:
+            factors.append(to_si(f"1 {unit}", v.unit) if unit else 1.0)
+        except ValueError as exc:
+            raise ValueError(f"{path}: column {name}: {exc}") from None
+    out = np.empty((len(rows) - 1, len(names)))
+    order = [names.index(name) for name, _ in columns]
+    for i, row in enumerate(rows[1:], start=2):
+        if len(row) != len(columns):
+            raise ValueError(f"{path}: row {i} has {len(row)} values; the header has {len(columns)}")
+        for j, (cell, k, (name, _)) in enumerate(zip(row, factors, columns)):
+            try:
+                value = float(cell) * k
+            except ValueError:
+                raise ValueError(f"{path}: row {i}, column {name}: {cell.strip()!r} is not a number") \
+                    from None
+            v = by_name[name]
+            if not math.isfinite(value) or not v.lower <= value <= v.upper:
+                raise ValueError(f"{path}: row {i}, column {name}: {value:g} {v.unit} is not a finite value "
+                                 f"within the variable's bounds {v.lower:g} … {v.upper:g} {v.unit}".rstrip())
+            out[i - 2, order[j]] = value
+    return out
