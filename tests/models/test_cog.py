@@ -323,7 +323,7 @@ def test_correlation_is_the_covariance_scaled_by_the_standard_errors(noisy):
     # the readings being quadratic in θ; 1e-6 leaves margin (measured 1.1e-8)
     np.testing.assert_allclose(corr, pcov / np.outer(d, d), atol=1e-6)
     np.testing.assert_array_equal(np.diag(corr), 1.0)
-    np.testing.assert_allclose(corr, corr.T, atol=1e-14)  # the inverse of JᵀWJ: symmetric to round-off
+    np.testing.assert_array_equal(corr, corr.T)  # the covariance is symmetrised: exactly, on any BLAS kernel
     assert np.linalg.eigvalsh(corr).min() > 0  # positive definite: the design is identifiable
     assert np.abs(corr).max() <= 1.0
 

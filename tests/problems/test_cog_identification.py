@@ -202,7 +202,7 @@ def test_standard_errors_and_correlation_match_a_monte_carlo_over_renoised_readi
     assert table.row_labels == table.column_labels == cog.UNKNOWNS
     corr = np.array(table.values)
     np.testing.assert_array_equal(np.diag(corr), 1.0)
-    np.testing.assert_allclose(corr, corr.T, atol=1e-14)
+    np.testing.assert_array_equal(corr, corr.T)  # the covariance is symmetrised: exactly, on any BLAS kernel
     assert np.linalg.eigvalsh(corr).min() > 0
     r = cog.read_readings(CSV)
     fitted = _forward([rows[k]["estimate"] for k in cog.UNKNOWNS], r)

@@ -45,7 +45,9 @@ def test_the_marked_optimum_is_the_runs_objective_and_drawbar_pull(study):
     point = efficiency.curves["optimum"]
     assert point.x[0] == pytest.approx(100 * result.x["slip"], rel=1e-15)
     # the same model on the same point, evaluated in another batch: the sinkage secant stops at
-    # |log Fz - log W| < 1e-13, so the batch may differ in the last digits only
+    # |log Fz - log W| < 1e-13, and d ln(efficiency)/d ln W = -0.23 and d ln(pull)/d ln W = O(1) here, so
+    # another iterate moves them by ~1e-13 relative: 1e-12 (measured 0, and ≤ 4.4e-14 batch against single
+    # over the contour's nodes, also with NumPy's SIMD dispatch off)
     assert point.y[0] == pytest.approx(100 * result.objectives["tractive_efficiency"], rel=1e-12)
     assert forces.curves["optimum"].y[0] == pytest.approx(result.constraints["drawbar_pull"]["value"] / 1e3,
                                                           rel=1e-12)

@@ -156,6 +156,8 @@ class Readings:
         return cls(kind, axis, np.radians(angle_deg), value, sd, row, source)
 
 
+
+
 def parse_readings(text: str, source: str = "<string>") -> Readings:
     """Readings from CSV text (header row with :data:`COLUMNS`; blank lines and ``#`` lines skipped).
 
@@ -375,6 +377,14 @@ class LinearFit:
     solver: str
 
 
+def _normal_covariance(jw: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """``diag(scale) (Jᵀ J)⁻¹ diag(scale)`` of a weighted Jacobian ``jw`` whose columns are in units of
+    ``scale``: the Gauss–Newton covariance, made exactly symmetric (an LU inverse is symmetric only to
+    round-off, which differs between BLAS kernels)."""
+    inv = np.linalg.inv(jw.T @ jw)
+    return 0.5 * (inv + inv.T) * np.outer(scale, scale)
+
+
 def linear_wls(readings: Readings, geometry: VehicleGeometry, solver: str = "clarabel") -> LinearFit:
     """Weighted least squares for the moments ``β = (m, m x_G, m y_G, m z_G)``.
 
@@ -424,7 +434,7 @@ def linear_wls(readings: Readings, geometry: VehicleGeometry, solver: str = "cla
             raise RuntimeError(f"linear_wls: {solver} returned status {problem.status}")
         u = np.asarray(var.value)
     beta = u * scale
-    beta_cov = np.linalg.inv(a.T @ a) * np.outer(scale, scale)
+    beta_cov = _normal_covariance(a, scale)
     m = beta[0]
     g = np.zeros((4, 4))
     g[0, 0] = 1.0
@@ -674,7 +684,7 @@ def estimate_cog(readings: Readings, geometry: VehicleGeometry, level: float = 0
                                       method="lm", xtol=1e-14, ftol=1e-14, gtol=1e-14)
     theta = solution.x
     jw = model.jacobian(theta) / sd[:, None] * natural
-    cov = np.linalg.inv(jw.T @ jw) * np.outer(natural, natural)
+    cov = _normal_covariance(jw, natural)
     identifiability = _identifiability(model, readings, theta, threshold)
     if not identifiability.ok:
         warnings.warn(identifiability.message, PoorlyIdentified, stacklevel=2)
