@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
 import numpy as np
 
 from workbench.problems.base import Problem
@@ -24,3 +28,15 @@ def assert_symbolic_matches(problem: Problem, X: np.ndarray, steps: np.ndarray |
             fd = [(problem.evaluate(x + e).F[0, 0] - problem.evaluate(x - e).F[0, 0]) / (2 * e.sum())
                   for e in np.diag(steps)]
             np.testing.assert_allclose(jac, fd, rtol=grad_rtol)
+
+
+def design_section_of(spec: Path, presets: Sequence[str]) -> tuple[Problem, list[Any], Any]:
+    """The problem of ``spec``, one seed-0 run of each catalogue preset (``solvers/NAME.toml``, no CLI) and
+    the family's design section of those runs."""
+    from workbench.solvers import solve
+    from workbench.spec import load_preset, load_spec
+
+    problem = load_spec(spec).build()
+    catalogue = Path(__file__).resolve().parents[2] / "solvers"
+    results = [solve(problem, load_preset(catalogue / f"{name}.toml"), 0) for name in presets]
+    return problem, results, problem.family.design_section(problem, results)

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from tests.conftest import REPO
+from tests.problems.conftest import design_section_of
 from workbench.control.hinf import lower_lft
 from workbench.control.norms import hinf_norm
 from workbench.problems.active_suspension.interconnect import suspension_plant
@@ -154,10 +155,7 @@ def test_a_synthesis_that_fails_numerically_is_a_failed_result_and_the_study_goe
 @pytest.fixture(scope="module")
 def passive_and_hinf_section():
     """The design section of the passive suspension and the balanced H∞ design (two runs, no CLI)."""
-    problem = load_spec(REPO / "problems" / "active_suspension_hinf.toml").build()
-    results = [solve(problem, load_preset(REPO / "solvers" / f"{name}.toml"), 0)
-               for name in ("passive", "hinf_balanced")]
-    return problem, results, problem.family.design_section(problem, results)
+    return design_section_of(REPO / "problems" / "active_suspension_hinf.toml", ("passive", "hinf_balanced"))
 
 
 def test_the_bode_diagrams_are_the_passive_quarter_car_transfer_functions(passive_and_hinf_section):

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from tests.conftest import REPO, refused_line
+from tests.problems.conftest import design_section_of
 from workbench.models import full_car, ride, road_tracks, spectral
 from workbench.problems import full_car_ride
 from workbench.problems.full_car_active import family
@@ -215,12 +216,7 @@ def test_the_mpc_runs_on_the_road_warp_not_on_a_load_left_from_rest() -> None:
 @pytest.fixture(scope="module")
 def lqg_section():
     """The design section of the passive car and the LQG design (two runs, no CLI)."""
-    from workbench.solvers import solve
-
-    problem = load_spec(SPEC).build()
-    results = [solve(problem, load_preset(REPO / "solvers" / f"{name}.toml"), 0)
-               for name in ("passive", "fullcar_lqg")]
-    return problem, results, problem.family.design_section(problem, results)
+    return design_section_of(SPEC, ("passive", "fullcar_lqg"))
 
 
 def test_the_bode_diagrams_of_the_passive_car_are_the_passive_familys(lqg_section) -> None:

@@ -13,6 +13,7 @@ import scipy.linalg
 from scipy.integrate import trapezoid
 
 from tests.conftest import REPO, refused_line
+from tests.problems.conftest import design_section_of
 from workbench.models import iso2631, pitch_plane, ride, road
 from workbench.problems.half_car_active import family
 from workbench.spec import load_preset, load_spec
@@ -215,12 +216,7 @@ def test_the_pade_order_domain_is_what_the_spectral_model_builds():
 @pytest.fixture(scope="module")
 def hinf_section():
     """The design section of the passive car and the H∞ design (two runs, no CLI)."""
-    from workbench.solvers import solve
-
-    problem = load_spec(SPEC).build()
-    results = [solve(problem, load_preset(REPO / "solvers" / f"{name}.toml"), 0)
-               for name in ("passive", "halfcar_hinf")]
-    return problem, results, problem.family.design_section(problem, results)
+    return design_section_of(SPEC, ("passive", "halfcar_hinf"))
 
 
 def test_the_mu_lower_bound_never_exceeds_the_upper_bound(hinf_section) -> None:
