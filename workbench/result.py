@@ -466,3 +466,30 @@ class Result:
         """True when the run produced a feasible point, or a design measured by its outputs."""
         return self.status in FEASIBLE_STATUSES and bool(self.x or self.pareto or self.design is not None
                                                          or self.outputs)
+
+
+@dataclass(frozen=True, eq=False)
+class ChunkResult:
+    """One chunk of a sampling study evaluated (:mod:`workbench.sampling`): points ``start`` …
+    ``start + n - 1`` of the sampling ``sampling_sha256``.
+
+    ``points`` is ``(n, n_var)`` in SI; ``outputs`` maps each kept output to its ``(n,)`` values (NaN
+    where the model gives none); ``violation`` is each point's constraint and domain violation
+    (:meth:`workbench.problems.base.Evaluation.violation`, 0 when feasible) and ``reasons`` why a point
+    is outside the model's domain. A ``failed`` chunk (its worker died, the model raised) has no
+    points and a ``message``."""
+
+    sampling_sha256: str
+    index: int
+    start: int
+    status: Literal["ok", "failed"]
+    points: np.ndarray
+    outputs: Mapping[str, np.ndarray]
+    violation: np.ndarray
+    reasons: Sequence[str | None]
+    wall_time_s: float = 0.0
+    message: str = ""
+
+    @property
+    def n(self) -> int:
+        return int(self.points.shape[0])

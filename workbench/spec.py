@@ -24,6 +24,7 @@ from functools import cached_property
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from workbench import units
@@ -61,6 +62,8 @@ class _Strict(BaseModel):
 
 
 Text = Annotated[str, Field(max_length=10_000)]
+MAX_DOE_POINTS = 100_000_000
+"""The most points a design of experiments may have (``[doe] points``, a factorial's product of levels)."""
 Name = Annotated[str, Field(min_length=1, max_length=200)]
 
 
@@ -90,6 +93,16 @@ class StudySpec(_Strict):
     first_seed: int = Field(0, ge=0, le=MAX_SEED)
 
 
+class DoeSpec(_Strict):
+    design: Literal["full_factorial", "latin_hypercube", "sobol", "halton", "file"]
+    points: int | None = Field(None, ge=1, le=MAX_DOE_POINTS)
+    levels: int | dict[str, int] | None = None
+    seed: int = Field(0, ge=0, le=MAX_SEED)
+    file: Annotated[str, Field(min_length=1, max_length=4096)] | None = None
+    outputs: list[Name] | None = Field(None, min_length=1, max_length=1000)
+    chunk: int = Field(8192, ge=1, le=1_048_576)
+
+
 class SpecFile(_Strict):
     family: Name
     name: Name | None = None
@@ -100,6 +113,7 @@ class SpecFile(_Strict):
     objectives: dict[str, ObjectiveSpec] = Field(min_length=1)
     constraints: dict[str, ConstraintSpec] = {}
     study: StudySpec | None = None
+    doe: DoeSpec | None = None
 
 
 class PresetFile(_Strict):
@@ -124,6 +138,32 @@ class Study:
 
 
 @dataclass(frozen=True)
+class Doe:
+    """A validated ``[doe]`` table: a design of experiments over the spec's variables (``docs/doe.md``).
+
+    ``levels`` has one count per variable (full factorial only), ``file`` is the absolute path of a
+    CSV design (``design = "file"``), ``points`` the number of points the design has, ``outputs``
+    the model outputs kept per point, and ``chunk`` the points per task sent to a worker."""
+
+    design: str
+    points: int
+    outputs: tuple[str, ...]
+    levels: tuple[int, ...] = ()
+    seed: int = 0
+    file: str | None = None
+    chunk: int = 8192
+
+    def table(self, variables: typing.Sequence[Variable]) -> np.ndarray:
+        """The design's points in SI, shape ``(points, len(variables))``, columns in the variables' order."""
+        from workbench import doe
+
+        if self.file is not None:
+            return doe.read_points(Path(self.file), variables)
+        unit = doe.unit_points(self.design, len(variables), self.points, self.seed, self.levels or None)
+        return doe.scaled(unit, [v.lower for v in variables], [v.upper for v in variables])
+
+
+@dataclass(frozen=True)
 class Spec:
     """A validated problem spec, every quantity in SI."""
 
@@ -137,6 +177,7 @@ class Spec:
     objectives: list[Objective]
     constraints: list[Constraint] = field(default_factory=list)
     study: Study | None = None
+    doe: Doe | None = None
 
     @cached_property
     def sha256(self) -> str:
@@ -337,7 +378,8 @@ def load_spec(path: str | Path, roots: Roots = ()) -> Spec:
                 variables=_variables(path, family, shape),
                 objectives=_objectives(path, family, shape),
                 constraints=_constraints(path, family, shape),
-                study=_study(path, shape, tunes=bool(shape.variables), roots=roots))
+                study=_study(path, shape, tunes=bool(shape.variables), roots=roots),
+                doe=_doe(path, family, shape))
 
 
 def _name(path: Path, shape: SpecFile) -> str:
@@ -455,6 +497,74 @@ def _study(path: Path, shape: SpecFile, tunes: bool, roots: list[str | Path]) ->
         raise SpecError(path, "study.first_seed", f"seeds {s.first_seed} … {s.first_seed + s.repeats - 1} "
                                                   f"exceed {MAX_SEED}; allowed seeds: 0 … 2^63-1")
     return Study(solvers=list(s.solvers), repeats=s.repeats, budget=s.budget, first_seed=s.first_seed)
+
+
+def _doe(path: Path, family: type[Family], shape: SpecFile) -> Doe | None:
+    """The ``[doe]`` table checked against the variables: the settings its design takes, a power of two
+    of Sobol' points, a readable CSV design inside the bounds, known outputs."""
+    d = shape.doe
+    if d is None:
+        return None
+    if not shape.variables:
+        raise SpecError(path, "doe", "a design of experiments varies decision variables and this spec has "
+                                     "none; give [variables] with bounds")
+    names = list(shape.variables)
+    takes = {"full_factorial": {"levels"}, "file": {"file"}}.get(d.design, {"points"})
+    for key in ("points", "levels", "file"):
+        given = getattr(d, key) is not None
+        if given != (key in takes):
+            what = "needs" if key in takes else "does not take"
+            takes_what = {"full_factorial": "a full factorial takes levels (a count, or one per variable)",
+                          "file": "a CSV design takes file"}.get(d.design, f"{d.design} takes points")
+            raise SpecError(path, f"doe.{key}", f"design {d.design!r} {what} {key!r}; {takes_what}")
+    levels: tuple[int, ...] = ()
+    if d.design == "full_factorial":
+        given = d.levels if isinstance(d.levels, dict) else dict.fromkeys(names, d.levels)
+        for name in given:
+            if name not in shape.variables:
+                raise SpecError(path, f"doe.levels.{name}",
+                                f"not a decision variable; {did_you_mean(name, names)}")
+        missing = [n for n in names if n not in given]
+        if missing:
+            raise SpecError(path, "doe.levels", f"no level count for {', '.join(missing)}; give one per "
+                                                "variable, or one count for all")
+        for name, k in given.items():
+            if isinstance(k, bool) or not isinstance(k, int) or not 1 <= k <= 10_000:
+                raise SpecError(path, f"doe.levels.{name}" if isinstance(d.levels, dict) else "doe.levels",
+                                f"{shown(k)} is not a level count; allowed: an integer 1 … 10000")
+        levels = tuple(given[n] for n in names)
+        n = math.prod(levels)
+        if n > MAX_DOE_POINTS:
+            raise SpecError(path, "doe.levels", f"{' x '.join(map(str, levels))} = {n:,} points; at most "
+                                                f"{MAX_DOE_POINTS:,}")
+    elif d.design == "sobol":
+        n = int(d.points)
+        if n & (n - 1):
+            low = 1 << (n.bit_length() - 1)
+            raise SpecError(path, "doe.points", f"a Sobol' design keeps its balance only with a power of "
+                                                f"two of points: got {n}, use {low} or {2 * low}")
+    elif d.design == "file":
+        file = (path.parent / str(d.file)).resolve()
+        try:
+            from workbench.doe import read_points
+
+            n = len(read_points(file, _variables(path, family, shape)))
+        except ValueError as exc:
+            raise SpecError(path, "doe.file", str(exc)) from None
+        if n == 0:
+            raise SpecError(path, "doe.file", f"{file} has a header and no points")
+    else:
+        n = int(d.points)
+    per_candidate = [o.name for o in family.outputs if not o.per_design]
+    outputs = d.outputs if d.outputs is not None else per_candidate
+    for i, name in enumerate(outputs):
+        if name not in per_candidate:
+            raise SpecError(path, f"doe.outputs[{i}]", f"{shown(name)} is not an output computed per point; "
+                                                       f"{did_you_mean(name, per_candidate)}")
+    wanted = [*shape.objectives, *shape.constraints]
+    outputs = [*dict.fromkeys([*outputs, *wanted])]
+    return Doe(design=d.design, points=n, outputs=tuple(outputs), levels=levels, seed=d.seed,
+               file=None if d.file is None else str((path.parent / d.file).resolve()), chunk=d.chunk)
 
 
 def load_preset(name_or_path: str | Path, roots: Roots = ()) -> SolverPreset:

@@ -31,8 +31,11 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
+from typing import Any
 
-from workbench.result import RESULT_FORMAT, Result
+import numpy as np
+
+from workbench.result import RESULT_FORMAT, ChunkResult, Result
 from workbench.spec import SpecError
 
 Key = tuple[str, str, int]
@@ -64,6 +67,34 @@ CREATE TABLE IF NOT EXISTS provenance (
     data_files_json  TEXT NOT NULL,
     recorded_at      TEXT NOT NULL,
     PRIMARY KEY (spec_sha256, preset_sha256)
+)
+"""
+_SAMPLINGS = """
+CREATE TABLE IF NOT EXISTS samplings (
+    sampling_sha256 TEXT    PRIMARY KEY,
+    spec_sha256     TEXT    NOT NULL,
+    problem         TEXT    NOT NULL,
+    kind            TEXT    NOT NULL,
+    settings_json   TEXT    NOT NULL,
+    n_points        INTEGER NOT NULL,
+    chunk           INTEGER NOT NULL,
+    variables_json  TEXT    NOT NULL,
+    outputs_json    TEXT    NOT NULL,
+    points_table    TEXT    NOT NULL,
+    recipe_json     TEXT    NOT NULL,
+    recorded_at     TEXT    NOT NULL
+)
+"""
+_CHUNKS = """
+CREATE TABLE IF NOT EXISTS sampling_chunks (
+    sampling_sha256 TEXT    NOT NULL,
+    chunk           INTEGER NOT NULL,
+    status          TEXT    NOT NULL,
+    n_points        INTEGER NOT NULL,
+    wall_time_s     REAL    NOT NULL,
+    message         TEXT    NOT NULL,
+    finished_at     TEXT    NOT NULL,
+    PRIMARY KEY (sampling_sha256, chunk)
 )
 """
 _COLUMNS = ["spec_sha256", "preset_sha256", "seed", "problem", "solver", "status", "finished_at",
@@ -119,6 +150,46 @@ class Recipe:
     data_files: tuple[DataFile, ...] = ()
 
 
+@dataclass(frozen=True)
+class Sampling:
+    """A sampling study in a store: ``n_points`` points over ``variables`` evaluated on a spec in chunks
+    of ``chunk``, each point's ``outputs`` kept in the SQL table ``points_table`` (one row per point:
+    ``point``, ``x.NAME`` per variable, ``output.NAME`` per output, ``violation``, ``feasible``,
+    ``reason``), so it can be queried with plain SQL.
+
+    ``kind`` names the study (``"doe"``), ``settings`` how its points were made (the design, its size
+    and seed), ``recipe`` the spec text and command that ran it (no presets)."""
+
+    sha256: str
+    spec_sha256: str
+    problem: str
+    kind: str
+    settings: dict[str, Any]
+    n_points: int
+    chunk: int
+    variables: tuple[str, ...]
+    outputs: tuple[str, ...]
+    recipe: Recipe
+
+    @property
+    def points_table(self) -> str:
+        return f"points_{self.sha256[:16]}"
+
+    @property
+    def n_chunks(self) -> int:
+        return -(-self.n_points // self.chunk)
+
+    @property
+    def columns(self) -> list[str]:
+        """The points table's value columns, in order."""
+        return [*(f"x.{v}" for v in self.variables), *(f"output.{o}" for o in self.outputs),
+                "violation", "feasible", "reason"]
+
+
+def _quoted(name: str) -> str:
+    return '"' + name.replace('"', '""') + '"'
+
+
 class NotAStore(SpecError):
     """The path holds something other than a results store; nothing was written to it."""
 
@@ -155,6 +226,8 @@ class Store:
                 self._db.execute("PRAGMA synchronous=NORMAL")
                 self._db.execute(_SCHEMA)
                 self._db.execute(_PROVENANCE)
+                self._db.execute(_SAMPLINGS)
+                self._db.execute(_CHUNKS)
             except BaseException:
                 self._db.close()
                 raise
@@ -242,6 +315,120 @@ class Store:
                       spec_toml=latest[5], presets={r[1]: r[2] for r in rows}, command=latest[6],
                       cwd=latest[7], environment=json.loads(latest[8]),
                       data_files=tuple(DataFile(**f) for f in json.loads(latest[9])))
+
+    # ----------------------------------------------------------- samplings
+    def begin_sampling(self, sampling: Sampling) -> Sampling:
+        """Record ``sampling`` and create its points table, unless it is stored already; the stored
+        record (its chunk size, so a resumed study keeps the chunks it had)."""
+        declared = ", ".join([*(f"{_quoted(c)} REAL" for c in sampling.columns[:-2]),
+                              '"feasible" INTEGER NOT NULL', '"reason" TEXT'])
+        recipe = json.dumps({**vars(sampling.recipe),
+                             "data_files": [vars(f) for f in sampling.recipe.data_files]})
+        with self._faults("record a sampling study"):
+            self._db.execute("BEGIN")
+            try:
+                self._db.execute(
+                    f"INSERT OR IGNORE INTO samplings VALUES ({', '.join('?' * 12)})",
+                    (sampling.sha256, sampling.spec_sha256, sampling.problem, sampling.kind,
+                     json.dumps(sampling.settings), sampling.n_points, sampling.chunk,
+                     json.dumps(sampling.variables), json.dumps(sampling.outputs), sampling.points_table,
+                     recipe, datetime.now(UTC).isoformat(timespec="seconds")))
+                self._db.execute(f"CREATE TABLE IF NOT EXISTS {sampling.points_table} "
+                                 f"(point INTEGER PRIMARY KEY, {declared})")
+            except BaseException:
+                self._db.execute("ROLLBACK")
+                raise
+            self._db.execute("COMMIT")
+        stored = self.sampling(sampling.sha256)
+        assert stored is not None
+        return stored
+
+    def add_chunk(self, chunk: ChunkResult) -> None:
+        """Store a chunk's points and its status in one transaction (a failed chunk: its status only;
+        a chunk that failed before and succeeds now replaces its status)."""
+        sampling = self.sampling(chunk.sampling_sha256)
+        if sampling is None:
+            raise ValueError(f"no sampling study {chunk.sampling_sha256[:12]} in {self.path}")
+        rows: list[tuple[Any, ...]] = []
+        if chunk.status == "ok":
+            values = [np.arange(chunk.start, chunk.start + chunk.n), *chunk.points.T,
+                      *(chunk.outputs[o] for o in sampling.outputs), chunk.violation, chunk.violation <= 0]
+            columns = [v.tolist() for v in values]
+            columns[-1] = [int(b) for b in columns[-1]]
+            rows = list(zip(*columns, chunk.reasons))
+        now = datetime.now(UTC).isoformat(timespec="seconds")
+        with self._faults("store a chunk of points"):
+            self._db.execute("BEGIN")
+            try:
+                if rows:
+                    self._db.executemany(f"INSERT OR REPLACE INTO {sampling.points_table} VALUES "
+                                         f"({', '.join('?' * len(rows[0]))})", rows)
+                self._db.execute("INSERT OR REPLACE INTO sampling_chunks VALUES (?, ?, ?, ?, ?, ?, ?)",
+                                 (chunk.sampling_sha256, chunk.index, chunk.status, chunk.n,
+                                  chunk.wall_time_s, chunk.message, now))
+            except BaseException:
+                self._db.execute("ROLLBACK")
+                raise
+            self._db.execute("COMMIT")
+
+    def sampling(self, sha256: str) -> Sampling | None:
+        """The sampling study stored under ``sha256``, or None."""
+        found = [s for s in self.samplings() if s.sha256 == sha256]
+        return found[0] if found else None
+
+    def samplings(self, spec_sha256: str | None = None) -> list[Sampling]:
+        """The sampling studies stored, oldest first, optionally of one spec."""
+        sql, args = "SELECT * FROM samplings", ()
+        if spec_sha256:
+            sql, args = sql + " WHERE spec_sha256 = ?", (spec_sha256,)
+        with self._faults("read the results store"):
+            rows = self._db.execute(sql + " ORDER BY rowid", args).fetchall()
+        out = []
+        for r in rows:
+            recipe = json.loads(r[10])
+            recipe["data_files"] = tuple(DataFile(**f) for f in recipe["data_files"])
+            out.append(Sampling(sha256=r[0], spec_sha256=r[1], problem=r[2], kind=r[3],
+                                settings=json.loads(r[4]), n_points=int(r[5]), chunk=int(r[6]),
+                                variables=tuple(json.loads(r[7])), outputs=tuple(json.loads(r[8])),
+                                recipe=Recipe(**recipe)))
+        return out
+
+    def chunks(self, sha256: str) -> dict[int, str]:
+        """Chunk index to its status (``ok``, ``failed``) for the chunks of a sampling study stored so far."""
+        with self._faults("read the results store"):
+            rows = self._db.execute("SELECT chunk, status FROM sampling_chunks WHERE sampling_sha256 = ?",
+                                    (sha256,)).fetchall()
+        return {int(c): s for c, s in rows}
+
+    def chunk_messages(self, sha256: str) -> dict[int, str]:
+        """Chunk index to the message of each failed chunk of a sampling study."""
+        with self._faults("read the results store"):
+            rows = self._db.execute("SELECT chunk, message FROM sampling_chunks WHERE sampling_sha256 = ? "
+                                    "AND status = 'failed'", (sha256,)).fetchall()
+        return {int(c): m for c, m in rows}
+
+    def points(self, sampling: Sampling, columns: list[str] | None = None) -> dict[str, np.ndarray]:
+        """The stored points of a sampling study, ordered by point: ``point`` and each of ``columns``
+        (default all, :attr:`Sampling.columns`) as an array (NaN for a missing value; ``reason`` as an
+        object array of strings and None)."""
+        wanted = ["point", *(columns if columns is not None else sampling.columns)]
+        unknown = sorted(set(wanted) - {"point", *sampling.columns})
+        if unknown:
+            raise ValueError(f"no column {', '.join(unknown)} in sampling {sampling.sha256[:12]}; "
+                             f"allowed: {', '.join(sampling.columns)}")
+        with self._faults("read the results store"):
+            rows = self._db.execute(f"SELECT {', '.join(map(_quoted, wanted))} FROM {sampling.points_table} "
+                                    "ORDER BY point").fetchall()
+        out: dict[str, np.ndarray] = {}
+        for j, name in enumerate(wanted):
+            column = [r[j] for r in rows]
+            if name == "reason":
+                out[name] = np.array(column, dtype=object)
+            elif name in ("point", "feasible"):
+                out[name] = np.array(column, dtype=np.int64)
+            else:
+                out[name] = np.array(column, dtype=float)
+        return out
 
     def keys(self, spec_sha256: str | None = None) -> set[Key]:
         sql, args = "SELECT spec_sha256, preset_sha256, seed FROM runs", ()

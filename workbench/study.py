@@ -41,14 +41,14 @@ import signal
 import threading
 import time
 from collections import Counter, deque
-from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Hashable, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from statistics import median
-from typing import Protocol
+from typing import Any, Protocol, TypeVar
 
 from threadpoolctl import threadpool_limits
 
@@ -75,6 +75,18 @@ class Run:
     def key(self) -> Key:
         return (self.spec.sha256, self.preset.sha256, self.seed)
 
+    @property
+    def label(self) -> str:
+        """Its Dask task key."""
+        spec, preset, seed = self.key
+        return f"run-{self.preset.name}-{seed}-{spec[:12]}-{preset[:12]}"
+
+    def failed(self, message: str) -> Result:
+        """The ``failed`` Result of this run when it could not be carried out (its worker died)."""
+        return Result(problem=self.spec.name, spec_sha256=self.spec.sha256, solver=self.preset.name,
+                      preset_sha256=self.preset.sha256, seed=self.seed, status="failed", message=message,
+                      workbench_version=__version__)
+
 
 def check_seeds(seeds: Iterable[int]) -> tuple[int, ...]:
     """The seeds as integers, or a :class:`SpecError` for the first outside 0 … 2^63-1."""
@@ -96,16 +108,34 @@ def execute(run: Run) -> Result:
     return solve(run.spec.build(), run.preset, run.seed)
 
 
+class Task(Protocol):
+    """What an executor carries out: a :class:`Run`, or a chunk of points
+    (:class:`workbench.sampling.Chunk`). Its ``key`` is unique within a study, its ``label`` names it
+    as a Dask task, and ``failed(message)`` is the result stored when it cannot be carried out."""
+
+    @property
+    def key(self) -> Hashable: ...
+
+    @property
+    def label(self) -> str: ...
+
+    def failed(self, message: str) -> Any: ...
+
+
+T = TypeVar("T", bound=Task)
+R = TypeVar("R")
+
+
 class Executor(Protocol):
-    def map(self, fn: Callable[[Run], Result], runs: list[Run]) -> Iterator[Result]: ...
+    def map(self, fn: Callable[[T], R], tasks: list[T]) -> Iterator[R]: ...
 
 
 class SerialExecutor:
     """Runs in this process, one after another."""
 
-    def map(self, fn: Callable[[Run], Result], runs: list[Run]) -> Iterator[Result]:
-        for run in runs:
-            yield fn(run)
+    def map(self, fn: Callable[[T], R], tasks: list[T]) -> Iterator[R]:
+        for task in tasks:
+            yield fn(task)
 
 
 class ProcessExecutor:
@@ -120,11 +150,11 @@ class ProcessExecutor:
         self.workers = max(1, int(workers))
         self.allowed_failures = allowed_failures
 
-    def map(self, fn: Callable[[Run], Result], runs: list[Run]) -> Iterator[Result]:
-        todo = deque(runs)
+    def map(self, fn: Callable[[T], R], tasks: list[T]) -> Iterator[R]:
+        todo = deque(tasks)
         idle = [_worker() for _ in range(min(self.workers, len(todo)))]
-        busy: dict[Future[Result], tuple[ProcessPoolExecutor, Run]] = {}
-        deaths: Counter[Key] = Counter()
+        busy: dict[Future[R], tuple[ProcessPoolExecutor, T]] = {}
+        deaths: Counter[Hashable] = Counter()
         try:
             with threadpool_limits(1):  # the driver only stores results meanwhile
                 while todo or busy:
@@ -149,9 +179,9 @@ class ProcessExecutor:
                             if deaths[run.key] <= self.allowed_failures:
                                 todo.appendleft(run)
                                 continue
-                            result = _failed(run, f"BrokenProcessPool: the worker process running it died "
-                                                  f"{deaths[run.key]} times (killed, out of memory, or a "
-                                                  f"crash in native code)")
+                            result = run.failed(f"BrokenProcessPool: the worker process running it died "
+                                                f"{deaths[run.key]} times (killed, out of memory, or a "
+                                                f"crash in native code)")
                         else:
                             idle.append(pool)
                         yield result
@@ -199,13 +229,6 @@ def _worker_init(driver: int) -> None:
         os._exit(1)
 
     threading.Thread(target=watch, name="driver-watch", daemon=True).start()
-
-
-def _failed(run: Run, message: str) -> Result:
-    """The ``failed`` Result of a run that could not be carried out."""
-    return Result(problem=run.spec.name, spec_sha256=run.spec.sha256, solver=run.preset.name,
-                  preset_sha256=run.preset.sha256, seed=run.seed, status="failed", message=message,
-                  workbench_version=__version__)
 
 
 class ClusterLost(RuntimeError):
@@ -267,11 +290,11 @@ class DaskExecutor:
         self.address, self.worker_timeout = address, worker_timeout
         _quiet_closed_comms()
 
-    def map(self, fn: Callable[[Run], Result], runs: list[Run]) -> Iterator[Result]:
+    def map(self, fn: Callable[[T], R], tasks: list[T]) -> Iterator[R]:
         from distributed import KilledWorker
         from distributed import as_completed as completed
 
-        if not runs:
+        if not tasks:
             return
         try:
             self.client.wait_for_workers(1, timeout=self.worker_timeout)
@@ -279,8 +302,8 @@ class DaskExecutor:
             raise NoWorkers(f"no Dask worker joined the scheduler at {self.address} within "
                             f"{self.worker_timeout:g} s; start one with `dask worker {self.address}`"
                             ) from None
-        futures = [self.client.submit(_one_blas_thread, fn, run, key=_task_key(run)) for run in runs]
-        pending = {fut.key: (fut, run) for fut, run in zip(futures, runs, strict=True)}
+        futures = [self.client.submit(_one_blas_thread, fn, task, key=task.label) for task in tasks]
+        pending = {fut.key: (fut, task) for fut, task in zip(futures, tasks, strict=True)}
         done = completed(futures, loop=self.client.loop, with_results=True, raise_errors=False)
         del futures  # only ``pending`` and ``done`` hold a task until its result is back
         try:
@@ -288,12 +311,12 @@ class DaskExecutor:
                 for fut, result in done:  # each task once, from whichever worker finished it
                     if fut.cancelled():  # the client lost the scheduler and cancelled everything
                         break
-                    _, run = pending.pop(fut.key)
+                    _, task = pending.pop(fut.key)
                     if fut.status == "error":
                         _, exc, tb = result
                         if not isinstance(exc, KilledWorker):
                             raise exc.with_traceback(tb)
-                        result = _failed(run, f"KilledWorker: {exc}")
+                        result = task.failed(f"KilledWorker: {exc}")
                     fut.release()  # its result is here: a worker lost later must not recompute it
                     yield result
                 if pending:  # cancelled: yielded as such, or dropped from ``done`` without a word
@@ -331,15 +354,10 @@ def _quiet_closed_comms() -> None:
         log.addFilter(_ClosedComm())
 
 
-def _one_blas_thread(fn: Callable[[Run], Result], run: Run) -> Result:
-    """``fn(run)`` with one BLAS thread in this (Dask worker) process."""
+def _one_blas_thread(fn: Callable[[T], R], task: T) -> R:
+    """``fn(task)`` with one BLAS thread in this (Dask worker) process."""
     threadpool_limits(1)
-    return fn(run)
-
-
-def _task_key(run: Run) -> str:
-    spec, preset, seed = run.key
-    return f"run-{run.preset.name}-{seed}-{spec[:12]}-{preset[:12]}"
+    return fn(task)
 
 
 @contextmanager

@@ -10,7 +10,8 @@ from tests.conftest import REPO
 from workbench.figures import ContourPlot, LinePlot
 from workbench.models import soils, wheel
 from workbench.problems import Constraint, Objective, Problem, Variable
-from workbench.problems.rigid_wheel import CONTOUR_POINTS, RigidWheel
+from workbench.problems.design_space import CONTOUR_POINTS
+from workbench.problems.rigid_wheel import RigidWheel
 from workbench.report import render_run
 from workbench.solvers import solve
 from workbench.spec import load_preset, load_spec

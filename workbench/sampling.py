@@ -1,0 +1,239 @@
+"""Sampling studies: many points evaluated on a spec in vectorised chunks, spread over the executors,
+every point kept in the store, resumable like runs.
+
+A :class:`PointSet` is what to evaluate: a spec whose decision variables are the points' columns,
+the points themselves (SI) and the outputs to keep. :func:`sample` cuts it into chunks of
+:attr:`PointSet.chunk` points (:class:`Chunk`, one task each), sends the chunks the store does not
+hold to an executor (:mod:`workbench.study`: serial, local processes or Dask), where
+:func:`evaluate_chunk` evaluates each through ``Problem.evaluate`` in one batch, and stores each
+chunk's points in one transaction the moment it is back (:meth:`workbench.store.Store.add_chunk`).
+A killed study keeps every chunk stored; running it again evaluates only the rest.
+
+The design of experiments (``[doe]``, :func:`doe`) is the first such study::
+
+    from workbench.sampling import doe
+    outcome = doe("damper_tuning", store="doe.sqlite")
+    outcome.points["output.accel_wk_rms"]
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import time
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from workbench.result import ChunkResult
+from workbench.spec import Roots, Spec, SpecError, load_spec
+from workbench.store import Sampling, Store
+
+Progress = Callable[[int, int], None]
+"""``progress(stored, total)``: points stored so far, of all; called at the start and after each chunk."""
+
+
+@dataclass(frozen=True, eq=False)
+class PointSet:
+    """Points to evaluate on ``spec``: ``points`` is ``(n, n_var)`` in SI, its columns the spec's
+    decision variables in order; ``outputs`` the model outputs kept per point; ``kind`` and
+    ``settings`` say what made the points (shown in the report, kept in the store)."""
+
+    spec: Spec
+    kind: str
+    settings: Mapping[str, Any]
+    points: np.ndarray
+    outputs: tuple[str, ...]
+    chunk: int = 8192
+
+    def __post_init__(self) -> None:
+        points = np.ascontiguousarray(self.points, dtype=float)
+        if points.ndim != 2 or points.shape[1] != len(self.spec.variables) or not points.shape[0]:
+            raise ValueError(f"points of shape {points.shape} do not match the {len(self.spec.variables)} "
+                             "decision variables of the spec")
+        if not np.isfinite(points).all():
+            raise ValueError("the points must be finite")
+        points.setflags(write=False)
+        object.__setattr__(self, "points", points)
+
+    @cached_property
+    def sha256(self) -> str:
+        """The points, the outputs kept and the problem: the same study, the same hash (not the chunk size)."""
+        h = hashlib.sha256(json.dumps({"spec": self.spec.sha256, "kind": self.kind,
+                                       "outputs": list(self.outputs)}).encode())
+        h.update(self.points.tobytes())
+        return h.hexdigest()
+
+    def chunks(self, size: int) -> list[Chunk]:
+        """The chunks of ``size`` points, in order."""
+        n = self.points.shape[0]
+        return [Chunk(self.spec, self.sha256, i, start, self.points[start:start + size], self.outputs)
+                for i, start in enumerate(range(0, n, size))]
+
+
+@dataclass(frozen=True, eq=False)
+class Chunk:
+    """One task of a sampling study: ``points`` (rows ``start`` … of the study's points) on ``spec``."""
+
+    spec: Spec
+    sampling_sha256: str
+    index: int
+    start: int
+    points: np.ndarray
+    outputs: tuple[str, ...]
+
+    @property
+    def key(self) -> tuple[str, int]:
+        return (self.sampling_sha256, self.index)
+
+    @property
+    def label(self) -> str:
+        """Its Dask task key."""
+        return f"chunk-{self.index}-{self.sampling_sha256[:16]}"
+
+    def failed(self, message: str) -> ChunkResult:
+        """The ``failed`` ChunkResult when it could not be evaluated (its worker died)."""
+        n_var = self.points.shape[1]
+        return ChunkResult(self.sampling_sha256, self.index, self.start, "failed", np.zeros((0, n_var)),
+                           {}, np.zeros(0), [], message=message)
+
+
+def evaluate_chunk(chunk: Chunk) -> ChunkResult:
+    """Evaluate a chunk's points in one ``Problem.evaluate`` batch (runs in a worker)."""
+    started = time.perf_counter()
+    evaluation = chunk.spec.build().evaluate(chunk.points)
+    return ChunkResult(chunk.sampling_sha256, chunk.index, chunk.start, "ok", np.asarray(chunk.points),
+                       {o: evaluation.outputs[o] for o in chunk.outputs}, evaluation.violation(),
+                       list(evaluation.reasons), wall_time_s=time.perf_counter() - started)
+
+
+@dataclass(frozen=True, eq=False)
+class Sampled:
+    """What a sampling study gave: its record in the store, every stored point (columns as
+    :meth:`workbench.store.Store.points` reads them), how many chunks ran now, and the failed chunks'
+    messages (a failed chunk's points are missing; running the study again retries it)."""
+
+    sampling: Sampling
+    points: dict[str, np.ndarray]
+    ran_now: int
+    failed: dict[int, str] = field(default_factory=dict)
+    store: Path = Path()
+
+    @property
+    def n_stored(self) -> int:
+        return int(self.points["point"].size)
+
+
+def sample(points: PointSet, store: Store | str | Path, executor: Any = None, *,
+           command: str | None = None, progress: Progress | None = None) -> Sampled:
+    """Evaluate every chunk of ``points`` that ``store`` does not hold yet and store it; return them all.
+
+    Parameters
+    ----------
+    points
+        What to evaluate.
+    store
+        A :class:`~workbench.store.Store` or the path of one. A study stored before with other chunk
+        sizes keeps its own, so resuming it evaluates exactly the points it is missing.
+    executor
+        An executor of :mod:`workbench.study` (default serial, in this process).
+    command
+        The command that asked for the study, kept with it for its report.
+    progress
+        ``progress(stored, total)`` in points.
+    """
+    from workbench.report import provenance
+    from workbench.study import SerialExecutor
+
+    executor = executor or SerialExecutor()
+    own = not isinstance(store, Store)
+    opened = Store(store) if own else store
+    try:
+        spec = points.spec
+        recipe = provenance.recipe(spec, [], command or f"workbench.sampling.sample(...)  # {points.kind}")
+        record = opened.begin_sampling(Sampling(
+            sha256=points.sha256, spec_sha256=spec.sha256, problem=spec.name, kind=points.kind,
+            settings=dict(points.settings), n_points=points.points.shape[0], chunk=points.chunk,
+            variables=tuple(v.name for v in spec.variables), outputs=points.outputs, recipe=recipe))
+        done = {i for i, status in opened.chunks(record.sha256).items() if status == "ok"}
+        chunks = points.chunks(record.chunk)
+        todo = [c for c in chunks if c.index not in done]
+        stored = sum(c.points.shape[0] for c in chunks if c.index in done)
+        if progress is not None:
+            progress(stored, record.n_points)
+        for result in executor.map(evaluate_chunk, todo):
+            opened.add_chunk(result)
+            stored += result.n
+            if progress is not None:
+                progress(stored, record.n_points)
+        return Sampled(record, opened.points(record), ran_now=len(todo),
+                       failed=opened.chunk_messages(record.sha256), store=Path(opened.path))
+    finally:
+        if own:
+            opened.close()
+
+
+# ------------------------------------------------------------------ the DOE study
+def doe_points(spec: Spec, points: int | None = None) -> PointSet:
+    """The design of experiments of ``spec``'s ``[doe]`` table as a :class:`PointSet`; ``points``
+    replaces its number of points (a sampling design only; a power of two for Sobol').
+
+    Raises
+    ------
+    SpecError
+        The spec has no ``[doe]`` table, or ``points`` does not suit its design.
+    """
+    design = spec.doe
+    if design is None:
+        raise SpecError(spec.path, "doe", "no [doe] table; add one, e.g. [doe] design = \"sobol\", "
+                                          "points = 1024 (docs/doe.md)")
+    if points is not None:
+        design = _resized(spec, points)
+    settings: dict[str, Any] = {"design": design.design, "points": design.points, "seed": design.seed}
+    if design.levels:
+        settings["levels"] = dict(zip((v.name for v in spec.variables), design.levels))
+    if design.file is not None:
+        settings["file"] = design.file
+        settings["sha256"] = hashlib.sha256(Path(design.file).read_bytes()).hexdigest()
+    return PointSet(spec, "doe", settings, design.table(spec.variables), design.outputs, design.chunk)
+
+
+def _resized(spec: Spec, points: int) -> Any:
+    from dataclasses import replace
+
+    design = spec.doe
+    assert design is not None
+    if design.design in ("full_factorial", "file"):
+        raise SpecError("--points", str(points), f"the spec's design {design.design!r} sets its own points; "
+                                                 "--points resizes a latin_hypercube, sobol or halton design")
+    if points < 1 or (design.design == "sobol" and points & (points - 1)):
+        raise SpecError("--points", str(points), "a Sobol' design needs a power of two of points"
+                        if points >= 1 else "needs at least one point")
+    return replace(design, points=points)
+
+
+def doe(spec: Spec | str | Path, store: Store | str | Path, executor: Any = None, *, points: int | None = None,
+        roots: Roots = (), command: str | None = None, progress: Progress | None = None) -> Sampled:
+    """Run the design of experiments of ``spec``'s ``[doe]`` table into ``store`` (see :func:`sample`).
+
+    ``spec`` is a :class:`~workbench.spec.Spec` or a spec's name or path (looked up in ``roots``
+    first), ``points`` replaces the design's number of points.
+
+    Examples
+    --------
+    >>> from workbench.sampling import doe
+    >>> out = doe("damper_tuning", "doe.sqlite", points=256)  # doctest: +SKIP
+    >>> out.points["x.damping"].shape, out.points["feasible"].mean()  # doctest: +SKIP
+    """
+    if not isinstance(spec, Spec):
+        spec = load_spec(spec, list(roots))
+    return sample(doe_points(spec, points), store, executor, command=command, progress=progress)
+
+
+def stored_doe(store: Store, spec_sha256: str | None = None) -> Iterable[Sampling]:
+    """The design-of-experiments studies in ``store`` (of one spec, if given), oldest first."""
+    return [s for s in store.samplings(spec_sha256) if s.kind == "doe"]
