@@ -39,7 +39,7 @@ from workbench.spec import (
 
 if TYPE_CHECKING:
     from workbench.solvers import SolverPreset
-    from workbench.store import Recipe
+    from workbench.store import Recipe, Sampling
     from workbench.study import Comparison, Outcome
 
 DEFAULT_SOLVER = "ipopt"
@@ -413,6 +413,64 @@ def _report(outcome: Outcome, out: Path, recipe: Recipe | None) -> int:
     return 1 if outcome.results and outcome.failed == len(outcome.results) else 0
 
 
+def cmd_doe(args: argparse.Namespace) -> int:
+    """Evaluate the spec's design of experiments into DIR/results.sqlite, then write DIR/index.html."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    from workbench import sampling, study
+    from workbench.store import Store, StoreError
+
+    spec = _load(args.spec)
+    points = sampling.doe_points(spec, args.points)  # no [doe] table, a bad --points: exit 2, nothing written
+    out = _report_dir(spec, args.out, "doe")
+    out.mkdir(parents=True, exist_ok=True)
+    counts = [0, points.points.shape[0]]
+    try:
+        with (study.open_executor(args.workers, args.scheduler) as executor,
+              Store(out / "results.sqlite") as store):
+            columns = (TextColumn(f"{spec.name} doe"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
+            with Progress(*columns, transient=False) as bar:
+                task = bar.add_task("points", total=None)
+
+                def show(stored: int, total: int) -> None:
+                    counts[:] = [stored, total]
+                    bar.update(task, completed=stored, total=total)
+
+                try:
+                    outcome = sampling.sample(points, store, executor, command=args.command_line,
+                                              progress=show)
+                except (KeyboardInterrupt, StoreError, study.ClusterLost, study.NoWorkers) as exc:
+                    bar.stop()
+                    stored = (f"{counts[0]:,} of {counts[1]:,} points stored in {store.path}; "
+                              "run the same command again to finish")
+                    if isinstance(exc, KeyboardInterrupt):
+                        print(f"interrupted: {stored}", file=sys.stderr)
+                        return 130
+                    print(f"error: {exc}; {stored}", file=sys.stderr)
+                    return 1
+    except StoreError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    return _doe_report(spec, outcome.sampling, outcome.points, outcome.failed, out, ran_now=outcome.ran_now)
+
+
+def _doe_report(spec: Spec, record: Sampling, points: dict[str, np.ndarray], failed: dict[int, str],
+                out: Path, ran_now: int | None = None) -> int:
+    """Write a design of experiments' report into ``out``; 1 if any chunk failed."""
+    from workbench.report import render_doe
+
+    page = render_doe(spec.build(), record, points, out, failed)
+    now = (f", {ran_now} chunk{'s' if ran_now != 1 else ''} evaluated now" if ran_now is not None
+           else ", not re-run")
+    print(f"{spec.name}: {points['point'].size:,} of {record.n_points:,} points "
+          f"({int(points['feasible'].sum()):,} feasible){now}; store: {out / 'results.sqlite'}\n"
+          f"report: {page}")
+    if failed:
+        print(f"error: {len(failed)} chunk(s) failed, the first: {next(iter(failed.values()))}; "
+              "run the same command again to retry them", file=sys.stderr)
+    return 1 if failed else 0
+
+
 def cmd_report(args: argparse.Namespace) -> int:
     """Re-render DIR/index.html from DIR/results.sqlite and the spec and preset texts it keeps."""
     from workbench.report import provenance, render_comparison
@@ -426,6 +484,12 @@ def cmd_report(args: argparse.Namespace) -> int:
     try:
         with Store(path) as store:
             recipe = store.recipe()
+            doe = store.samplings()
+            if recipe is None and doe:  # a design of experiments' directory
+                record = doe[-1]
+                spec, _ = provenance.rebuild(record.recipe)
+                return _doe_report(spec, record, store.points(record), store.chunk_messages(record.sha256),
+                                   folder)
             if recipe is None:
                 raise SpecError(path, "provenance", "keeps no spec and preset texts (stored by a workbench "
                                                     "that did not record them); run its compare command "
@@ -472,6 +536,20 @@ def cmd_export(args: argparse.Namespace) -> int:
                         f"cannot be written: {out.parent} is not a directory; give a file path")
     with Store(path) as store:
         results = store.results()
+        samplings = store.samplings()
+        if not results and samplings:  # a design of experiments' points
+            record = samplings[-1]
+            points = store.points(record)
+            try:
+                spec = _load(record.problem)
+            except SpecError:
+                spec = None
+                print(f"note: no spec named {record.problem!r} found; the columns have no units",
+                      file=sys.stderr)
+            out = Path(args.out) if args.out else folder / f"points.{args.format}"
+            export.POINT_FORMATS[args.format](points, out, export.point_units(record, spec))
+            print(f"{points['point'].size:,} points x {len(points)} columns: {out}")
+            return 0
     if not results:
         raise SpecError("export", str(path), "holds no runs; nothing to export")
     rows = export.runs_table(results)
@@ -528,6 +606,18 @@ def parser() -> argparse.ArgumentParser:
                    help="run on the Dask cluster of this scheduler instead of local processes")
     p.add_argument("--out", help="output directory (default reports/<spec name>/comparison/)")
     p.set_defaults(fn=cmd_compare)
+
+    p = sub.add_parser("doe", help="evaluate the spec's design of experiments ([doe]) into a SQLite store, "
+                                   "then a report")
+    p.add_argument("spec", help="a problem spec with a [doe] table, as for validate")
+    p.add_argument("--points", type=_integer(1, 100_000_000, "points"),
+                   help="number of points of a latin_hypercube, sobol (a power of two) or halton design "
+                        "(default: the spec's)")
+    p.add_argument("--workers", type=WORKERS, default=os.cpu_count() or 1, help="local worker processes")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="evaluate on the Dask cluster of this scheduler instead of local processes")
+    p.add_argument("--out", help="output directory (default reports/<spec name>/doe/)")
+    p.set_defaults(fn=cmd_doe)
 
     p = sub.add_parser("report", help="re-render DIR/index.html from DIR/results.sqlite without re-running")
     p.add_argument("dir", metavar="DIR", help="a directory 'workbench compare' or 'workbench run' wrote")

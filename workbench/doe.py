@@ -19,6 +19,11 @@ the variables (:func:`scaled`):
 
 The designs are deterministic given ``seed``. :func:`read_points` reads a design someone else chose
 from a CSV file whose header names each variable with its unit.
+
+Evaluated designs are read by their main effects (:func:`main_effects`: the mean response per level,
+or per stratum of a space-filling design; Montgomery, *Design and Analysis of Experiments*, Ch. 5–6)
+and their two-factor interactions (:func:`interaction`: the main effect of one variable at the low
+and at the high end of another; parallel lines, no interaction).
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ import csv
 import math
 import re
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal, get_args
 
@@ -38,7 +44,8 @@ from workbench.units import to_si
 if TYPE_CHECKING:
     from workbench.problems.base import Variable
 
-__all__ = ["KINDS", "Kind", "full_factorial", "read_points", "scaled", "unit_points"]
+__all__ = ["KINDS", "Effect", "Kind", "full_factorial", "interaction", "main_effects", "read_points",
+           "scaled", "unit_points"]
 
 Kind = Literal["full_factorial", "latin_hypercube", "sobol", "halton"]
 KINDS: tuple[str, ...] = get_args(Kind)
@@ -176,3 +183,77 @@ def read_points(path: Path, variables: Sequence[Variable]) -> np.ndarray:
                                  f"within the variable's bounds {v.lower:g} … {v.upper:g} {v.unit}".rstrip())
             out[i - 2, order[j]] = value
     return out
+
+
+@dataclass(frozen=True, eq=False)
+class Effect:
+    """The main effect of one variable on one response: the mean response ``mean[k]`` (``count[k]``
+    points, half-width ``half_width[k]`` of its 95 % normal interval, NaN for fewer than two) over the
+    points whose variable lies in stratum ``k``, centred at ``centre[k]`` (unit-cube coordinates)."""
+
+    centre: np.ndarray
+    mean: np.ndarray
+    half_width: np.ndarray
+    count: np.ndarray
+
+    @property
+    def range(self) -> float:
+        """max − min of the stratum means: the size of the effect in the response's unit."""
+        finite = self.mean[np.isfinite(self.mean)]
+        return float(finite.max() - finite.min()) if finite.size else math.nan
+
+
+def _strata(u: np.ndarray, bins: int | None) -> tuple[np.ndarray, np.ndarray]:
+    """(centre of each stratum, stratum of each point) of the unit coordinates ``u``: the distinct
+    values when there are at most 25 (a factorial's levels), else ``bins`` equal strata of [0, 1]
+    (default 10, at most one per 20 points)."""
+    levels = np.unique(u)
+    if levels.size <= 25 and bins is None:
+        return levels, np.searchsorted(levels, u)
+    k = bins or int(np.clip(u.size // 20, 2, 10))
+    which = np.minimum((u * k).astype(int), k - 1)
+    return (np.arange(k) + 0.5) / k, which
+
+
+def _binned(y: np.ndarray, which: np.ndarray, k: int) -> Effect:
+    ok = np.isfinite(y)
+    count = np.bincount(which[ok], minlength=k).astype(float)
+    total = np.bincount(which[ok], weights=y[ok], minlength=k)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = total / count
+        squares = np.bincount(which[ok], weights=(y[ok] - mean[which[ok]]) ** 2, minlength=k)
+        sd = np.sqrt(squares / (count - 1))
+        half = np.where(count > 1, 1.959963984540054 * sd / np.sqrt(count), np.nan)
+    return Effect(np.zeros(k), np.where(count > 0, mean, np.nan), half, count.astype(int))
+
+
+def main_effects(unit: np.ndarray, y: np.ndarray, bins: int | None = None) -> list[Effect]:
+    """The main effect of each column of the unit-cube design ``unit`` (``(n, d)``) on the response ``y``
+    (``(n,)``; NaN points are left out): the mean of ``y`` per level of a factorial, or per stratum of
+    a space-filling design (``bins`` equal strata)."""
+    unit, y = np.asarray(unit, dtype=float), np.asarray(y, dtype=float)
+    if unit.ndim != 2 or y.shape != (unit.shape[0],):
+        raise ValueError(f"a design of shape {unit.shape} needs one response per point, got {y.shape}")
+    out = []
+    for j in range(unit.shape[1]):
+        centre, which = _strata(unit[:, j], bins)
+        e = _binned(y, which, centre.size)
+        out.append(Effect(centre, e.mean, e.half_width, e.count))
+    return out
+
+
+def interaction(unit: np.ndarray, y: np.ndarray, i: int, j: int,
+                bins: int | None = None) -> tuple[Effect, Effect]:
+    """The main effect of variable ``i`` on ``y`` over the points with variable ``j`` in the lower
+    half of its range, and over those in the upper half (a factorial's lowest and highest levels of
+    ``j`` when it has more than two)."""
+    unit, y = np.asarray(unit, dtype=float), np.asarray(y, dtype=float)
+    uj = unit[:, j]
+    levels = np.unique(uj)
+    low, high = ((uj == levels[0]), (uj == levels[-1])) if levels.size <= 25 else (uj < 0.5, uj >= 0.5)
+    centre, which = _strata(unit[:, i], bins)
+    effects = []
+    for part in (low, high):
+        e = _binned(np.where(part, y, np.nan), which, centre.size)
+        effects.append(Effect(centre, e.mean, e.half_width, e.count))
+    return effects[0], effects[1]

@@ -32,7 +32,7 @@ from typing import Any
 from workbench.problems import FAMILIES
 from workbench.result import Result
 from workbench.spec import Spec
-from workbench.store import Store
+from workbench.store import Sampling, Store
 
 #: The identity columns, first in every table, in this order.
 IDENTITY: tuple[str, ...] = ("problem", "spec_sha256", "solver", "preset_sha256", "seed", "status", "message",
@@ -145,3 +145,54 @@ def write_parquet(rows: Sequence[Row], path: str | Path, units: Mapping[str, str
 
 
 FORMATS = {"csv": write_csv, "parquet": write_parquet}
+
+
+# ------------------------------------------------------------------ sampling studies
+def point_units(sampling: Sampling, spec: Spec | None) -> dict[str, str]:
+    """Each column of a sampling study's points (:attr:`workbench.store.Sampling.columns`) with its SI
+    unit from ``spec``'s family (``""`` when dimensionless, text, or no spec is given)."""
+    units = dict.fromkeys(["point", *sampling.columns], "")
+    if spec is not None:
+        family = FAMILIES[spec.family]
+        units |= {f"x.{p.name}": p.unit for p in family.parameters if f"x.{p.name}" in units}
+        units |= {f"output.{o.name}": o.unit for o in family.outputs if f"output.{o.name}" in units}
+    return units
+
+
+def write_points_csv(points: Mapping[str, Any], path: str | Path, units: Mapping[str, str]) -> Path:
+    """Write a sampling study's points (column name to array, as :meth:`~workbench.store.Store.points`
+    reads them) as CSV: the header, a row of SI units, one line per point; floats as ``repr``, NaN and
+    None as empty cells."""
+    names = list(points)
+    path = Path(path)
+    with path.open("w", newline="", encoding="utf-8") as f:
+        writer = csv.writer(f)
+        writer.writerow(names)
+        writer.writerow([units.get(name, "") for name in names])
+        writer.writerows(map(lambda row: [_cell(v) for v in row], zip(*(points[n].tolist() for n in names))))
+    return path
+
+
+def write_points_parquet(points: Mapping[str, Any], path: str | Path, units: Mapping[str, str]) -> Path:
+    """Write a sampling study's points as Parquet: ``point`` and ``feasible`` int64, ``reason`` a string,
+    the rest float64 with null for NaN; each field's metadata holds its SI unit under ``b"unit"``."""
+    import numpy as np
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    fields, arrays = [], []
+    for name, values in points.items():
+        if name == "reason":
+            array = pa.array(values.tolist(), type=pa.string())
+        elif name in ("point", "feasible"):
+            array = pa.array(values, type=pa.int64())
+        else:
+            array = pa.array(values, type=pa.float64(), mask=~np.isfinite(values))
+        fields.append(pa.field(name, array.type, metadata={"unit": units.get(name, "")}))
+        arrays.append(array)
+    path = Path(path)
+    pq.write_table(pa.Table.from_arrays(arrays, schema=pa.schema(fields)), path)
+    return path
+
+
+POINT_FORMATS = {"csv": write_points_csv, "parquet": write_points_parquet}

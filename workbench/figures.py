@@ -302,7 +302,38 @@ class BodePlot:
             object.__setattr__(self, "colors", dict(self.colors))
 
 
-Figure = LinePlot | MatrixTable | ContourPlot | BodePlot
+@dataclass(frozen=True, eq=False)
+class ScatterMatrix:
+    """Responses against variables, one small scatter per (response, variable): row ``i`` draws
+    ``y[:, i]`` over ``x[:, j]`` in column ``j``, the ``feasible`` points in colour and the others grey
+    (a design of experiments at a glance).
+
+    ``xlabels`` (one per column of ``x``) and ``ylabels`` (one per column of ``y``) carry units."""
+
+    caption: str
+    xlabels: tuple[str, ...]
+    ylabels: tuple[str, ...]
+    x: np.ndarray
+    y: np.ndarray
+    feasible: np.ndarray
+
+    def __post_init__(self) -> None:
+        x, y = np.array(self.x, dtype=float), np.array(self.y, dtype=float)
+        feasible = np.array(self.feasible, dtype=bool)
+        if x.ndim != 2 or y.ndim != 2 or x.shape[0] != y.shape[0] or feasible.shape != (x.shape[0],):
+            raise ValueError(f"a scatter matrix needs x (n, d), y (n, m) and feasible (n,), got {x.shape}, "
+                             f"{y.shape} and {feasible.shape}")
+        if len(self.xlabels) != x.shape[1] or len(self.ylabels) != y.shape[1]:
+            raise ValueError(f"a scatter matrix of {x.shape[1]} variables and {y.shape[1]} responses got "
+                             f"{len(self.xlabels)} and {len(self.ylabels)} labels")
+        for name, a in (("x", x), ("y", y), ("feasible", feasible)):
+            a.setflags(write=False)
+            object.__setattr__(self, name, a)
+        object.__setattr__(self, "xlabels", tuple(self.xlabels))
+        object.__setattr__(self, "ylabels", tuple(self.ylabels))
+
+
+Figure = LinePlot | MatrixTable | ContourPlot | BodePlot | ScatterMatrix
 """Anything a family returns to be shown among its figures; ``workbench.report.plots.figure_markup``
 draws each kind."""
 

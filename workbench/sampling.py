@@ -21,7 +21,7 @@ from __future__ import annotations
 import hashlib
 import json
 import time
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -62,7 +62,8 @@ class PointSet:
 
     @cached_property
     def sha256(self) -> str:
-        """The points, the outputs kept and the problem: the same study, the same hash (not the chunk size)."""
+        """The points, the outputs kept and the problem: the same study, the same hash (the chunk size
+        does not count)."""
         h = hashlib.sha256(json.dumps({"spec": self.spec.sha256, "kind": self.kind,
                                        "outputs": list(self.outputs)}).encode())
         h.update(self.points.tobytes())
@@ -216,8 +217,9 @@ def _resized(spec: Spec, points: int) -> Any:
     return replace(design, points=points)
 
 
-def doe(spec: Spec | str | Path, store: Store | str | Path, executor: Any = None, *, points: int | None = None,
-        roots: Roots = (), command: str | None = None, progress: Progress | None = None) -> Sampled:
+def doe(spec: Spec | str | Path, store: Store | str | Path, executor: Any = None, *,
+        points: int | None = None, roots: Roots = (), command: str | None = None,
+        progress: Progress | None = None) -> Sampled:
     """Run the design of experiments of ``spec``'s ``[doe]`` table into ``store`` (see :func:`sample`).
 
     ``spec`` is a :class:`~workbench.spec.Spec` or a spec's name or path (looked up in ``roots``
@@ -233,7 +235,3 @@ def doe(spec: Spec | str | Path, store: Store | str | Path, executor: Any = None
         spec = load_spec(spec, list(roots))
     return sample(doe_points(spec, points), store, executor, command=command, progress=progress)
 
-
-def stored_doe(store: Store, spec_sha256: str | None = None) -> Iterable[Sampling]:
-    """The design-of-experiments studies in ``store`` (of one spec, if given), oldest first."""
-    return [s for s in store.samplings(spec_sha256) if s.kind == "doe"]

@@ -37,7 +37,15 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.ticker import Formatter, MaxNLocator
 
-from workbench.figures import BodePlot, ContourPlot, LinePlot, MatrixTable, SeriesStyle, series_styles
+from workbench.figures import (
+    BodePlot,
+    ContourPlot,
+    LinePlot,
+    MatrixTable,
+    ScatterMatrix,
+    SeriesStyle,
+    series_styles,
+)
 from workbench.figures import Figure as FigureData
 from workbench.report.formatting import _SUPERSCRIPT, format_number
 from workbench.report.statistics import RTOL, best_so_far
@@ -432,8 +440,39 @@ def bode_svg(plot: BodePlot) -> str:
     return _to_svg(fig)
 
 
+SCATTER_POINTS = 1500
+"""Points a scatter matrix draws at most (a seeded random subset; the store keeps them all)."""
+
+
+@_styled
+def scatter_matrix_svg(plot: ScatterMatrix) -> str:
+    """Draw a :class:`~workbench.figures.ScatterMatrix`: a grid of small scatters sharing each row's
+    and each column's axis, feasible points in the cycle's first colour over grey infeasible ones,
+    markers rasterised inside the SVG (thousands of points stay a small file)."""
+    m, d = plot.y.shape[1], plot.x.shape[1]
+    fig = Figure(figsize=(min(1.2 + 2.1 * d, 11.0), 0.8 + 1.8 * m), layout="constrained")
+    axes = fig.subplots(m, d, sharex="col", sharey="row", squeeze=False)
+    n = plot.x.shape[0]
+    keep = (np.sort(np.random.default_rng(0).choice(n, SCATTER_POINTS, replace=False))
+            if n > SCATTER_POINTS else np.arange(n))
+    x, y, ok = plot.x[keep], plot.y[keep], plot.feasible[keep]
+    for i in range(m):
+        for j in range(d):
+            ax = axes[i, j]
+            for part, color, label in ((~ok, "#bbbbbb", "infeasible"), (ok, "C0", "feasible")):
+                ax.plot(x[part, j], y[part, i], ".", markersize=2.5, color=color, rasterized=True,
+                        label=label, linestyle="none")
+            if i == m - 1:
+                ax.set_xlabel(plot.xlabels[j])
+            if j == 0:
+                ax.set_ylabel(plot.ylabels[i])
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles[::-1], labels[::-1], loc="outside upper right", ncols=2, markerscale=3, frameon=False)
+    return _to_svg(fig)
+
+
 _DRAW = {LinePlot: line_plot_svg, MatrixTable: matrix_table_html, ContourPlot: contour_svg,
-         BodePlot: bode_svg}
+         BodePlot: bode_svg, ScatterMatrix: scatter_matrix_svg}
 
 
 def figure_markup(figure: FigureData) -> str:

@@ -34,7 +34,7 @@ from workbench.result import Result
 
 if TYPE_CHECKING:
     from workbench.solvers.base import SolverPreset
-    from workbench.store import Recipe
+    from workbench.store import Recipe, Sampling
 
 REFERENCE_ALGORITHM = "ipopt"  # presets of this algorithm ("casadi.ipopt") give the reference front
 
@@ -136,6 +136,19 @@ def render_comparison(problem: Problem, results: Sequence[Result], out_dir: Path
         best_figures=_family_figures(problem, best) if best else [], figures=figures,
         provenance=provenance_view(problem, results, presets, recipe))
     return _write(out_dir, page)
+
+
+def render_doe(problem: Problem, sampling: Sampling, points: Mapping[str, np.ndarray], out_dir: Path,
+               failed: Mapping[int, str] | None = None) -> Path:
+    """Write the report of a design of experiments (``doe.html``, :func:`workbench.report.doe.doe_page`)
+    to ``out_dir/index.html``: ``points`` as :meth:`workbench.store.Store.points` reads them, ``failed``
+    the failed chunks' messages."""
+    from workbench.report.doe import doe_page
+
+    page = doe_page(problem, sampling, dict(points), dict(failed or {}))
+    return _write(out_dir, _template("doe.html").render(
+        title=_title(problem), problem=problem_view(problem), page=page, figures=_drawn(page.figures),
+        reproduction=reproduction_view(sampling.recipe)))
 
 
 # --------------------------------------------------------------------- views
