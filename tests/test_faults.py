@@ -120,8 +120,9 @@ def test_a_full_disk_is_one_line_exit_1_and_the_same_command_finishes(tmp_path: 
     out = tmp_path / "out"
     db = out / "results.sqlite"
     args = [WORKBENCH, "compare", str(_small_spec(tmp_path, repeats=6)), "--workers", "2", "--out", str(out)]
+    # 96 KiB: the empty store's 36 KiB of schema, its recipe and a few runs, not all six
     full = subprocess.run(args, cwd=REPO, capture_output=True, text=True, timeout=240,
-                          preexec_fn=lambda: _file_size_limit(48 * 1024))
+                          preexec_fn=lambda: _file_size_limit(96 * 1024))
     assert full.returncode == 1, full.stderr
     stored = len(_rows(db))
     assert 1 <= stored < len(RUNS)
