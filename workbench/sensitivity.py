@@ -191,7 +191,8 @@ def sobol_indices(Y: np.ndarray, d: int, names: Sequence[str] | None = None, *, 
     confidence
         Level of the percentile bootstrap intervals, in (0, 1).
     resamples
-        Number of bootstrap resamples of the ``N`` base points (memory ``~ 10 N resamples`` floats).
+        Number of bootstrap resamples of the ``N`` base points (SALib holds about
+        ``8 N resamples`` floats at once: 0.5 GB at ``N = 2^13`` and 1000 resamples).
     seed
         Seed of the bootstrap resampling, ≥ 0.
 
