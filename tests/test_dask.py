@@ -9,6 +9,7 @@ be rescheduled on the other one.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import json
 import os
@@ -22,6 +23,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from tests.conftest import REPO, run_cli
@@ -214,3 +216,20 @@ def test_a_run_that_kills_its_dask_workers_is_a_failed_result(tmp_path: Path):
     assert sorted(results) == [0, 1, 2]
     assert results[1].status == "failed" and results[1].message.startswith("KilledWorker: "), results[1]
     assert results[0].status != "failed" and results[2].status != "failed"
+
+
+def test_a_doe_on_dask_stores_what_a_serial_doe_stores(cluster: Cluster, tmp_path: Path):
+    from workbench import sampling
+
+    spec = load_spec(REPO / "problems" / "tractor_ballast_drawbar.toml")
+    points = dataclasses.replace(sampling.doe_points(spec, 1000), chunk=128)
+    executor = study.DaskExecutor(cluster.address)
+    try:
+        on_dask = sampling.sample(points, tmp_path / "dask.sqlite", executor)
+    finally:
+        executor.close()
+    serial = sampling.sample(points, tmp_path / "serial.sqlite")
+    assert on_dask.ran_now == 8 and on_dask.n_stored == 1000
+    for name in serial.sampling.columns[:-1]:
+        # the same rows in the same chunks on another process: elementwise model, round-off at most
+        np.testing.assert_allclose(on_dask.points[name], serial.points[name], rtol=1e-13, equal_nan=True)
