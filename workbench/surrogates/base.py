@@ -40,7 +40,7 @@ class Surrogate(Protocol):
 class Scaling:
     """Book Eq. 5.32: ``x_n = 2 (x - lower) / (upper - lower) - 1`` per input, from the training ranges.
 
-    A constant input (``upper == lower``) maps to 0."""
+    A constant input (``upper == lower``) maps to −1."""
 
     lower: np.ndarray
     upper: np.ndarray
@@ -67,3 +67,20 @@ class Scaling:
     def forward_symbolic(self, x: list[Any]) -> list[Any]:
         """Raw CasADi scalars to ``[-1, 1]``."""
         return [2.0 * (xi - float(lo)) / float(s) - 1.0 for xi, lo, s in zip(x, self.lower, self._span)]
+
+
+def check_inputs(X: Any, name: str, d: int | None = None) -> np.ndarray:
+    """``X`` as a float array, checked to be finite and 2-D ``(n, d)`` (any ``d`` when ``d`` is None)."""
+    X = np.asarray(X, dtype=float)
+    if X.ndim != 2 or not np.all(np.isfinite(X)) or (d is not None and X.shape[1] != d):
+        allowed = "(n, d)" if d is None else f"(n, {d})"
+        raise ValueError(f"{name} has shape {X.shape}: allowed a finite 2-D {allowed} array")
+    return X
+
+
+def check_outputs(y: Any, name: str, n: int) -> np.ndarray:
+    """``y`` as a float array, checked to be finite with one value per input row, shape ``(n,)``."""
+    y = np.asarray(y, dtype=float)
+    if y.shape != (n,) or not np.all(np.isfinite(y)):
+        raise ValueError(f"{name} has shape {y.shape}: allowed finite ({n},), one value per input row")
+    return y

@@ -22,10 +22,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["METRICS", "Scores", "scores"]
-
-METRICS: tuple[str, ...] = ("mse", "rmse", "mae", "r2")
-"""The names of the figures in :class:`Scores`, in their order."""
+__all__ = ["Scores", "scores"]
 
 
 @dataclass(frozen=True)
@@ -55,7 +52,8 @@ def scores(y: Any, y_hat: Any) -> Scores:
     y = np.asarray(y, dtype=float)
     y_hat = np.asarray(y_hat, dtype=float)
     if y.ndim != 1 or y_hat.shape != y.shape:
-        raise ValueError(f"y has shape {y.shape} and y_hat {y_hat.shape}: allowed two 1-D arrays of one length")
+        raise ValueError(f"y has shape {y.shape} and y_hat {y_hat.shape}: "
+                         f"allowed two 1-D arrays of one length")
     if y.size < 2:
         raise ValueError(f"{y.size} point(s) to score: allowed n ≥ 2")
     if not (np.all(np.isfinite(y)) and np.all(np.isfinite(y_hat))):

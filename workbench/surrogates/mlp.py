@@ -44,7 +44,7 @@ import casadi as ca
 import numpy as np
 import scipy.linalg
 
-from workbench.surrogates.base import Scaling
+from workbench.surrogates.base import Scaling, check_inputs, check_outputs
 from workbench.surrogates.metrics import scores
 
 __all__ = ["ACTIVATIONS", "CANDIDATES", "MLP", "STOPS", "Candidate", "LMSettings", "Layout", "Training",
@@ -78,6 +78,7 @@ class Layout:
                              f"positive integer sizes")
         if self.activation not in ACTIVATIONS:
             raise ValueError(f"activation {self.activation!r}: allowed one of {', '.join(ACTIVATIONS)}")
+        object.__setattr__(self, "sizes", tuple(int(k) for k in s))
 
     @property
     def n_weights(self) -> int:
@@ -115,7 +116,7 @@ class Layout:
 
         With ``a_l = z_{l-1} W_lᵀ + b_l`` and sensitivities ``s_l = ∂ŷ/∂a_l`` (row per sample),
         ``s_L = 1``, ``s_{l-1} = (s_l W_l) ⊙ φ'(a_{l-1})``, ``∂ŷ/∂W_l[j, k] = s_l[j] z_{l-1}[k]`` and
-        ``∂ŷ/∂b_l = s_l`` (Hagan & Menhaj 1994, Eqs. 11–13, for a single output)."""
+        ``∂ŷ/∂b_l = s_l`` (the Marquardt sensitivities of Hagan & Menhaj 1994, for one output)."""
         layers = self.unpack(w)
         zs, ds = [Z], []
         for Wl, bl in layers[:-1]:
@@ -198,13 +199,20 @@ def levenberg_marquardt(layout: Layout, w0: np.ndarray, Z: np.ndarray, t: np.nda
     """Train ``layout`` from ``w0`` on normalised inputs ``Z`` (``(n, d)``) and targets ``t`` (``(n,)``)
     by Levenberg–Marquardt, Eq. 5.33, with early stopping on ``(Z_val, t_val)`` when given."""
     w = np.array(w0, dtype=float)
+    Z = check_inputs(Z, "Z", layout.sizes[0])
+    t = check_outputs(t, "t", Z.shape[0])
+    validating = Z_val is not None and t_val is not None
+    if validating:
+        Z_val = check_inputs(Z_val, "Z_val", layout.sizes[0])
+        t_val = check_outputs(t_val, "t_val", Z_val.shape[0])
+    elif (Z_val is None) != (t_val is None):
+        raise ValueError("Z_val and t_val: allowed both (validation data) or neither")
     y, J = layout.jacobian(w, Z)
     E = t - y
     sse = float(E @ E)
     eye = np.eye(w.size)
     lam = settings.lambda_0
     history = [sse]
-    validating = Z_val is not None and t_val is not None
 
     def val_mse(v: np.ndarray) -> float:
         r = t_val - layout.outputs(v, Z_val)
@@ -274,7 +282,7 @@ class MLP:
 
     def predict(self, X: np.ndarray) -> np.ndarray:
         """Predictions at the raw input rows of ``X`` (``(n, d)``), shape ``(n,)``."""
-        X = _inputs(X, "X", self.layout.sizes[0])
+        X = check_inputs(X, "X", self.layout.sizes[0])
         out = self.layout.outputs(self.weights, self.x_scaling.forward(X))
         return self.y_scaling.backward(out[:, None])[:, 0]
 
@@ -296,21 +304,6 @@ class Candidate:
     n_weights: int
     train_mse: float
     val_mse: float
-
-
-def _inputs(X: Any, name: str, d: int | None = None) -> np.ndarray:
-    X = np.asarray(X, dtype=float)
-    if X.ndim != 2 or not np.all(np.isfinite(X)) or (d is not None and X.shape[1] != d):
-        allowed = "(n, d)" if d is None else f"(n, {d})"
-        raise ValueError(f"{name} has shape {X.shape}: allowed a finite 2-D {allowed} array")
-    return X
-
-
-def _outputs(y: Any, name: str, n: int) -> np.ndarray:
-    y = np.asarray(y, dtype=float)
-    if y.shape != (n,) or not np.all(np.isfinite(y)):
-        raise ValueError(f"{name} has shape {y.shape}: allowed finite ({n},), one value per input row")
-    return y
 
 
 def fit_mlp(X: Any, y: Any, hidden: Sequence[int] = (8,), X_val: Any = None, y_val: Any = None,
@@ -341,9 +334,9 @@ def fit_mlp(X: Any, y: Any, hidden: Sequence[int] = (8,), X_val: Any = None, y_v
     ValueError
         One line saying what is wrong and what is allowed.
     """
-    X = _inputs(X, "X")
+    X = check_inputs(X, "X")
     n, d = X.shape
-    y = _outputs(y, "y", n)
+    y = check_outputs(y, "y", n)
     if n < 2:
         raise ValueError(f"{n} training point(s): allowed n ≥ 2")
     if (X_val is None) != (y_val is None):
@@ -352,14 +345,14 @@ def fit_mlp(X: Any, y: Any, hidden: Sequence[int] = (8,), X_val: Any = None, y_v
         raise ValueError(f"seed = {seed!r}: allowed an integer ≥ 0")
     if int(inits) != inits or inits < 1:
         raise ValueError(f"inits = {inits!r}: allowed an integer ≥ 1")
-    layout = Layout((d, *(int(k) for k in hidden), 1), activation)
+    layout = Layout((d, *hidden, 1), activation)
     x_scaling, y_scaling = Scaling.of(X), Scaling.of(y[:, None])
     Z, t = x_scaling.forward(X), y_scaling.forward(y[:, None])[:, 0]
     Z_val = t_val = None
     if X_val is not None:
-        X_val = _inputs(X_val, "X_val", d)
+        X_val = check_inputs(X_val, "X_val", d)
         Z_val = x_scaling.forward(X_val)
-        t_val = y_scaling.forward(_outputs(y_val, "y_val", X_val.shape[0])[:, None])[:, 0]
+        t_val = y_scaling.forward(check_outputs(y_val, "y_val", X_val.shape[0])[:, None])[:, 0]
     rng = np.random.default_rng(int(seed))
     kept, kept_mse = None, np.inf
     for _ in range(int(inits)):
@@ -385,8 +378,8 @@ def search_topology(X: Any, y: Any, X_val: Any, y_val: Any,
     """
     if len(candidates) == 0:
         raise ValueError("no candidate topologies: allowed a non-empty sequence of hidden-layer sizes")
-    X_val = _inputs(X_val, "X_val")
-    y_val = _outputs(y_val, "y_val", X_val.shape[0])
+    X_val = check_inputs(X_val, "X_val")
+    y_val = check_outputs(y_val, "y_val", X_val.shape[0])
     table, kept = [], None
     for hidden in candidates:
         model = fit_mlp(X, y, hidden, X_val, y_val, seed, activation, inits, settings)

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from workbench.surrogates.base import Surrogate
+from workbench.surrogates.base import Surrogate, check_inputs, check_outputs
 from workbench.surrogates.metrics import Scores, scores
 
 __all__ = ["ScoreSpread", "Split", "Spread", "Validation", "cross_validate", "splits"]
@@ -159,12 +159,8 @@ def cross_validate(fit: Fit, X: Any, y: Any, fractions: tuple[float, float, floa
         One line saying what is wrong and what is allowed (bad data or split options, a part whose
         ``y`` is constant, a fit that does not return a surrogate).
     """
-    X = np.asarray(X, dtype=float)
-    y = np.asarray(y, dtype=float)
-    if X.ndim != 2 or not np.all(np.isfinite(X)):
-        raise ValueError(f"X has shape {X.shape}: allowed a finite 2-D (n, d) array")
-    if y.shape != (X.shape[0],) or not np.all(np.isfinite(y)):
-        raise ValueError(f"y has shape {y.shape}: allowed finite ({X.shape[0]},), one value per row of X")
+    X = check_inputs(X, "X")
+    y = check_outputs(y, "y", X.shape[0])
     if int(repeats) != repeats or repeats < 2:
         raise ValueError(f"repeats = {repeats!r}: allowed an integer ≥ 2 (a spread needs two repeats)")
     parts = splits(len(y), fractions, repeats, seed)
