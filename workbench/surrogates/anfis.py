@@ -50,7 +50,7 @@ import casadi as ca
 import numpy as np
 import scipy.linalg
 
-from workbench.surrogates.base import Scaling, check_inputs, check_outputs
+from workbench.surrogates.base import Scaling, check_inputs, check_outputs, check_training
 
 __all__ = ["ANFIS", "MAX_RULES", "MIN_WIDTH", "SugenoModel", "fit_anfis", "grid_gradient", "grid_rules",
            "least_squares", "normalised_strengths", "premise_gradient", "regressors", "sugeno_output"]
@@ -222,9 +222,8 @@ def fit_anfis(X: Any, y: Any, mfs_per_input: int | Sequence[int] = 2, epochs: in
     ValueError
         One line saying what is wrong and what is allowed.
     """
-    X = check_inputs(X, "X")
+    X, y = check_training(X, y)
     n, d = X.shape
-    y = check_outputs(y, "y", n)
     mfs = (mfs_per_input,) * d if isinstance(mfs_per_input, int | np.integer) else tuple(mfs_per_input)
     if len(mfs) != d or any(int(m) != m or m < 1 for m in mfs):
         raise ValueError(f"mfs_per_input = {mfs_per_input!r}: allowed an integer ≥ 1 or {d} of them, one "

@@ -84,3 +84,13 @@ def check_outputs(y: Any, name: str, n: int) -> np.ndarray:
     if y.shape != (n,) or not np.all(np.isfinite(y)):
         raise ValueError(f"{name} has shape {y.shape}: allowed finite ({n},), one value per input row")
     return y
+
+
+def check_training(X: Any, y: Any, min_points: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """Training inputs ``(n, d)`` and outputs ``(n,)`` checked (:func:`check_inputs`,
+    :func:`check_outputs`), with at least ``min_points`` points."""
+    X = check_inputs(X, "X")
+    y = check_outputs(y, "y", X.shape[0])
+    if X.shape[0] < min_points:
+        raise ValueError(f"{X.shape[0]} training point(s): allowed n ≥ {min_points}")
+    return X, y

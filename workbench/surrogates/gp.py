@@ -28,7 +28,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from workbench.surrogates.base import Scaling, check_inputs, check_outputs
+from workbench.surrogates.base import Scaling, check_inputs, check_training
 
 __all__ = ["GaussianProcess", "fit_gp"]
 
@@ -124,11 +124,8 @@ def fit_gp(X: Any, y: Any, seed: int = 0, restarts: int = 5) -> GaussianProcess:
     from sklearn.gaussian_process import GaussianProcessRegressor
     from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 
-    X = check_inputs(X, "X")
+    X, y = check_training(X, y, min_points=2)
     n, d = X.shape
-    y = check_outputs(y, "y", n)
-    if n < 2:
-        raise ValueError(f"{n} training point(s): allowed n ≥ 2")
     y_sd = float(y.std())
     if y_sd == 0.0:
         raise ValueError("y is constant: allowed outputs that vary (a GP standardises them)")

@@ -44,7 +44,7 @@ import casadi as ca
 import numpy as np
 import scipy.linalg
 
-from workbench.surrogates.base import Scaling, check_inputs, check_outputs
+from workbench.surrogates.base import Scaling, check_inputs, check_outputs, check_training
 from workbench.surrogates.metrics import scores
 
 __all__ = ["ACTIVATIONS", "CANDIDATES", "MLP", "STOPS", "Candidate", "LMSettings", "Layout", "Training",
@@ -334,11 +334,8 @@ def fit_mlp(X: Any, y: Any, hidden: Sequence[int] = (8,), X_val: Any = None, y_v
     ValueError
         One line saying what is wrong and what is allowed.
     """
-    X = check_inputs(X, "X")
+    X, y = check_training(X, y, min_points=2)
     n, d = X.shape
-    y = check_outputs(y, "y", n)
-    if n < 2:
-        raise ValueError(f"{n} training point(s): allowed n ≥ 2")
     if (X_val is None) != (y_val is None):
         raise ValueError("X_val and y_val: allowed both (validation data) or neither")
     if int(seed) != seed or seed < 0:

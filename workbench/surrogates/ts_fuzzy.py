@@ -44,7 +44,7 @@ from workbench.surrogates.anfis import (
     normalised_strengths,
     regressors,
 )
-from workbench.surrogates.base import Scaling, check_inputs, check_outputs
+from workbench.surrogates.base import Scaling, check_training
 
 __all__ = ["CONSEQUENTS", "MAX_PARAMETERS", "TSFuzzy", "fit_ts_fuzzy"]
 
@@ -143,9 +143,8 @@ def fit_ts_fuzzy(X: Any, y: Any, rules: int = 3, seed: int = 0, maxiter: int = 1
     ValueError
         One line saying what is wrong and what is allowed.
     """
-    X = check_inputs(X, "X")
+    X, y = check_training(X, y)
     n, d = X.shape
-    y = check_outputs(y, "y", n)
     if int(rules) != rules or rules < 1:
         raise ValueError(f"rules = {rules!r}: allowed an integer ≥ 1")
     if consequents not in CONSEQUENTS:
