@@ -387,19 +387,24 @@ def _compare(studies: list[Comparison], outs: list[Path], workers: int, schedule
                     bar.stop()
                     where = (stores[0].path if len(studies) == 1
                              else f"the {len(studies)} studies' results.sqlite")
-                    stored = (f"{counts[0]} of {counts[1]} runs stored in {where}; "
-                              "run the same command again to finish")
-                    if isinstance(exc, KeyboardInterrupt):
-                        print(f"interrupted: {stored}", file=sys.stderr)
-                        return 130
-                    print(f"error: {exc}; {stored}", file=sys.stderr)
-                    return 1
+                    return _stopped(exc, f"{counts[0]} of {counts[1]} runs stored in {where}")
             recipes = [s.recipe(c.spec.sha256) for s, c in zip(stores, studies, strict=True)]
     except StoreError as exc:  # a store could not be opened or read
         print(f"error: {exc}", file=sys.stderr)
         return 1
     return max(_report(outcome, out, recipe)
                for outcome, out, recipe in zip(outcomes, outs, recipes, strict=True))
+
+
+def _stopped(exc: BaseException, stored: str) -> int:
+    """Say why a study stopped (Ctrl-C: exit 130; a store, cluster or worker fault: exit 1) and how much
+    of it is ``stored``; running the same command again finishes it."""
+    stored += "; run the same command again to finish"
+    if isinstance(exc, KeyboardInterrupt):
+        print(f"interrupted: {stored}", file=sys.stderr)
+        return 130
+    print(f"error: {exc}; {stored}", file=sys.stderr)
+    return 1
 
 
 def _report(outcome: Outcome, out: Path, recipe: Recipe | None) -> int:
@@ -441,13 +446,7 @@ def cmd_doe(args: argparse.Namespace) -> int:
                                               progress=show)
                 except (KeyboardInterrupt, StoreError, study.ClusterLost, study.NoWorkers) as exc:
                     bar.stop()
-                    stored = (f"{counts[0]:,} of {counts[1]:,} points stored in {store.path}; "
-                              "run the same command again to finish")
-                    if isinstance(exc, KeyboardInterrupt):
-                        print(f"interrupted: {stored}", file=sys.stderr)
-                        return 130
-                    print(f"error: {exc}; {stored}", file=sys.stderr)
-                    return 1
+                    return _stopped(exc, f"{counts[0]:,} of {counts[1]:,} points stored in {store.path}")
     except StoreError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
