@@ -38,8 +38,9 @@ from workbench.spec import (
 )
 
 if TYPE_CHECKING:
+    from workbench.sampling import PointSet, Sampled
     from workbench.solvers import SolverPreset
-    from workbench.store import Recipe, Sampling
+    from workbench.store import Recipe
     from workbench.study import Comparison, Outcome
 
 DEFAULT_SOLVER = "ipopt"
@@ -420,20 +421,36 @@ def _report(outcome: Outcome, out: Path, recipe: Recipe | None) -> int:
 
 def cmd_doe(args: argparse.Namespace) -> int:
     """Evaluate the spec's design of experiments into DIR/results.sqlite, then write DIR/index.html."""
+    from workbench import sampling
+
+    spec = _load(args.spec)
+    return _sample(args, spec, sampling.doe_points(spec, args.points))  # a bad --points: exit 2
+
+
+def cmd_sensitivity(args: argparse.Namespace) -> int:
+    """Evaluate the spec's sensitivity design into DIR/results.sqlite, then write DIR/index.html."""
+    from workbench import sampling
+
+    spec = _load(args.spec)
+    return _sample(args, spec, sampling.sensitivity_points(spec))
+
+
+def _sample(args: argparse.Namespace, spec: Spec, points: PointSet) -> int:
+    """Run a sampling study (:func:`workbench.sampling.sample`) into ``--out``/results.sqlite with a
+    progress bar in points, then write its report; nothing is written before the points are made."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     from workbench import sampling, study
     from workbench.store import Store, StoreError
 
-    spec = _load(args.spec)
-    points = sampling.doe_points(spec, args.points)  # no [doe] table, a bad --points: exit 2, nothing written
-    out = _report_dir(spec, args.out, "doe")
+    out = _report_dir(spec, args.out, points.kind)
     out.mkdir(parents=True, exist_ok=True)
     counts = [0, points.points.shape[0]]
     try:
         with (study.open_executor(args.workers, args.scheduler) as executor,
               Store(out / "results.sqlite") as store):
-            columns = (TextColumn(f"{spec.name} doe"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
+            columns = (TextColumn(f"{spec.name} {points.kind}"), BarColumn(), MofNCompleteColumn(),
+                       TimeElapsedColumn())
             with Progress(*columns, transient=False) as bar:
                 task = bar.add_task("points", total=None)
 
@@ -450,24 +467,25 @@ def cmd_doe(args: argparse.Namespace) -> int:
     except StoreError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
-    return _doe_report(spec, outcome.sampling, outcome.points, outcome.failed, out, ran_now=outcome.ran_now)
+    return _sampling_report(spec, outcome, out, ran_now=outcome.ran_now)
 
 
-def _doe_report(spec: Spec, record: Sampling, points: dict[str, np.ndarray], failed: dict[int, str],
-                out: Path, ran_now: int | None = None) -> int:
-    """Write a design of experiments' report into ``out``; 1 if any chunk failed."""
-    from workbench.report import render_doe
+def _sampling_report(spec: Spec, sampled: Sampled, out: Path, ran_now: int | None = None) -> int:
+    """Write a sampling study's report into ``out``; 1 if any chunk failed."""
+    from workbench.report import render_sampling
 
-    page = render_doe(spec.build(), record, points, out, failed)
+    page = render_sampling(spec, sampled, out)
+    record, points = sampled.sampling, sampled.points
     now = (f", {ran_now} chunk{'s' if ran_now != 1 else ''} evaluated now" if ran_now is not None
            else ", not re-run")
     print(f"{spec.name}: {points['point'].size:,} of {record.n_points:,} points "
           f"({int(points['feasible'].sum()):,} feasible){now}; store: {out / 'results.sqlite'}\n"
           f"report: {page}")
-    if failed:
-        print(f"error: {len(failed)} chunk(s) failed, the first: {next(iter(failed.values()))}; "
-              "run the same command again to retry them", file=sys.stderr)
-    return 1 if failed else 0
+    if sampled.failed:
+        first = next(iter(sampled.failed.values()))
+        print(f"error: {len(sampled.failed)} chunk(s) failed, the first: {first}; run the same command "
+              "again to retry them", file=sys.stderr)
+    return 1 if sampled.failed else 0
 
 
 def cmd_report(args: argparse.Namespace) -> int:
@@ -483,12 +501,15 @@ def cmd_report(args: argparse.Namespace) -> int:
     try:
         with Store(path) as store:
             recipe = store.recipe()
-            doe = store.samplings()
-            if recipe is None and doe:  # a design of experiments' directory
-                record = doe[-1]
+            samplings = store.samplings()
+            if recipe is None and samplings:  # a sampling study's directory (doe, sensitivity)
+                from workbench.sampling import Sampled
+
+                record = samplings[-1]
                 spec, _ = provenance.rebuild(record.recipe)
-                return _doe_report(spec, record, store.points(record), store.chunk_messages(record.sha256),
-                                   folder)
+                return _sampling_report(spec, Sampled(record, store.points(record), ran_now=0,
+                                                      failed=store.chunk_messages(record.sha256),
+                                                      store=store.path), folder)
             if recipe is None:
                 raise SpecError(path, "provenance", "keeps no spec and preset texts (stored by a workbench "
                                                     "that did not record them); run its compare command "
@@ -536,7 +557,7 @@ def cmd_export(args: argparse.Namespace) -> int:
     with Store(path) as store:
         results = store.results()
         samplings = store.samplings()
-        if not results and samplings:  # a design of experiments' points
+        if not results and samplings:  # a sampling study's points
             record = samplings[-1]
             points = store.points(record)
             try:
@@ -617,6 +638,15 @@ def parser() -> argparse.ArgumentParser:
                    help="evaluate on the Dask cluster of this scheduler instead of local processes")
     p.add_argument("--out", help="output directory (default reports/<spec name>/doe/)")
     p.set_defaults(fn=cmd_doe)
+
+    p = sub.add_parser("sensitivity", help="Sobol' indices or Morris effects of the spec's outputs to its "
+                                           "variables ([sensitivity]) into a SQLite store, then a report")
+    p.add_argument("spec", help="a problem spec with a [sensitivity] table, as for validate")
+    p.add_argument("--workers", type=WORKERS, default=os.cpu_count() or 1, help="local worker processes")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="evaluate on the Dask cluster of this scheduler instead of local processes")
+    p.add_argument("--out", help="output directory (default reports/<spec name>/sensitivity/)")
+    p.set_defaults(fn=cmd_sensitivity)
 
     p = sub.add_parser("report", help="re-render DIR/index.html from DIR/results.sqlite without re-running")
     p.add_argument("dir", metavar="DIR", help="a directory 'workbench compare' or 'workbench run' wrote")

@@ -333,7 +333,37 @@ class ScatterMatrix:
         object.__setattr__(self, "ylabels", tuple(self.ylabels))
 
 
-Figure = LinePlot | MatrixTable | ContourPlot | BodePlot | ScatterMatrix
+@dataclass(frozen=True, eq=False)
+class BarChart:
+    """Horizontal bars, one group per category (an input), one bar per series (first-order and total
+    index), each with its interval: ``values[label][k]`` for ``categories[k]``, ``intervals[label]`` a
+    ``(len(categories), 2)`` array of lower and upper ends (NaN: none). Categories are drawn top down in
+    the order given (ranked)."""
+
+    caption: str
+    categories: tuple[str, ...]
+    values: Mapping[str, np.ndarray]
+    intervals: Mapping[str, np.ndarray]
+    xlabel: str
+
+    def __post_init__(self) -> None:
+        k = len(self.categories)
+        values = {label: _frozen_array(v, f"bar series {label!r}") for label, v in self.values.items()}
+        intervals = {}
+        for label, v in values.items():
+            if v.shape != (k,):
+                raise ValueError(f"bar series {label!r} has {v.size} values for {k} categories")
+            ci = np.array(self.intervals.get(label, np.full((k, 2), np.nan)), dtype=float)
+            if ci.shape != (k, 2):
+                raise ValueError(f"bar series {label!r} needs a ({k}, 2) interval array, got {ci.shape}")
+            ci.setflags(write=False)
+            intervals[label] = ci
+        object.__setattr__(self, "categories", tuple(self.categories))
+        object.__setattr__(self, "values", values)
+        object.__setattr__(self, "intervals", intervals)
+
+
+Figure = LinePlot | MatrixTable | ContourPlot | BodePlot | ScatterMatrix | BarChart
 """Anything a family returns to be shown among its figures; ``workbench.report.plots.figure_markup``
 draws each kind."""
 

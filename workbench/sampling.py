@@ -9,11 +9,13 @@ hold to an executor (:mod:`workbench.study`: serial, local processes or Dask), w
 chunk's points in one transaction the moment it is back (:meth:`workbench.store.Store.add_chunk`).
 A killed study keeps every chunk stored; running it again evaluates only the rest.
 
-The design of experiments (``[doe]``, :func:`doe`) is the first such study::
+The study kinds are point sets of a spec: the design of experiments (``[doe]``, :func:`doe`) and
+global sensitivity (``[sensitivity]``, :func:`sensitivity`, analysed by :func:`indices`)::
 
-    from workbench.sampling import doe
+    from workbench.sampling import doe, indices, sensitivity
     outcome = doe("damper_tuning", store="doe.sqlite")
     outcome.points["output.accel_wk_rms"]
+    indices(spec, sensitivity(spec, store="sa.sqlite"))["accel_wk_rms"].total
 """
 
 from __future__ import annotations
@@ -235,3 +237,81 @@ def doe(spec: Spec | str | Path, store: Store | str | Path, executor: Any = None
         spec = load_spec(spec, list(roots))
     return sample(doe_points(spec, points), store, executor, command=command, progress=progress)
 
+
+
+# ------------------------------------------------------------------ global sensitivity
+def sensitivity_points(spec: Spec) -> PointSet:
+    """The design of ``spec``'s ``[sensitivity]`` table (Saltelli's for Sobol' indices, Morris
+    trajectories) scaled to the variables' bounds, as a :class:`PointSet`.
+
+    Raises
+    ------
+    SpecError
+        The spec has no ``[sensitivity]`` table.
+    """
+    from workbench import doe
+
+    table = spec.sensitivity
+    if table is None:
+        raise SpecError(spec.path, "sensitivity", "no [sensitivity] table; add one, e.g. [sensitivity] "
+                                                  "method = \"sobol\", points = 1024 (docs/sensitivity.md)")
+    settings: dict[str, Any] = {"method": table.method, "seed": table.seed}
+    settings |= ({"points": table.points} if table.method == "sobol"
+                 else {"trajectories": table.trajectories, "levels": table.levels})
+    unit = table.unit_points(len(spec.variables))
+    points = doe.scaled(unit, [v.lower for v in spec.variables], [v.upper for v in spec.variables])
+    return PointSet(spec, "sensitivity", settings, points, table.outputs, table.chunk)
+
+
+def sensitivity(spec: Spec | str | Path, store: Store | str | Path, executor: Any = None, *,
+                roots: Roots = (), command: str | None = None, progress: Progress | None = None) -> Sampled:
+    """Evaluate the design of ``spec``'s ``[sensitivity]`` table into ``store`` (see :func:`sample`);
+    :func:`indices` turns the result into Sobol' indices or Morris effects."""
+    if not isinstance(spec, Spec):
+        spec = load_spec(spec, list(roots))
+    return sample(sensitivity_points(spec), store, executor, command=command, progress=progress)
+
+
+@dataclass(frozen=True)
+class NotAnalysed:
+    """Why an output's indices could not be computed (its design has points outside the model's domain,
+    or it does not vary)."""
+
+    reason: str
+
+
+def indices(spec: Spec, sampled: Sampled) -> dict[str, Any]:
+    """Per kept output of a sensitivity study, its :class:`~workbench.sensitivity.SobolIndices` or
+    :class:`~workbench.sensitivity.MorrisEffects` (in unit-cube units of each variable), or
+    :class:`NotAnalysed` saying why not. Every point of the design must be stored."""
+    from workbench import sensitivity as gsa
+
+    table = spec.sensitivity
+    assert table is not None
+    names = [v.name for v in spec.variables]
+    if sampled.n_stored != sampled.sampling.n_points:
+        missing = sampled.sampling.n_points - sampled.n_stored
+        return {o: NotAnalysed(f"{missing:,} of the design's points are not evaluated; run the study "
+                               "again to finish it") for o in sampled.sampling.outputs}
+    out: dict[str, Any] = {}
+    for o in sampled.sampling.outputs:
+        y = sampled.points[f"output.{o}"]
+        bad = ~np.isfinite(y)
+        if bad.any():
+            first = int(np.argmax(bad))
+            why = sampled.points["reason"][first] or "not finite"
+            out[o] = NotAnalysed(f"{int(bad.sum()):,} of {y.size:,} points give no value (outside the "
+                                 f"model's domain: {why}); narrow the variables' bounds to where the model "
+                                 "is defined")
+            continue
+        if np.ptp(y) == 0.0:
+            out[o] = NotAnalysed("it does not vary over the design")
+            continue
+        if table.method == "sobol":
+            out[o] = gsa.sobol_indices(y, len(names), names, confidence=table.confidence,
+                                       resamples=table.resamples, seed=table.seed)
+        else:
+            out[o] = gsa.morris_effects(table.unit_points(len(names)), y, table.levels, names,
+                                        confidence=table.confidence, resamples=table.resamples,
+                                        seed=table.seed)
+    return out

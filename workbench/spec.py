@@ -103,6 +103,18 @@ class DoeSpec(_Strict):
     chunk: int = Field(8192, ge=1, le=1_048_576)
 
 
+class SensitivitySpec(_Strict):
+    method: Literal["sobol", "morris"]
+    points: int | None = Field(None, ge=2, le=MAX_DOE_POINTS)
+    trajectories: int | None = Field(None, ge=2, le=1_000_000)
+    levels: int = Field(4, ge=2, le=1000)
+    seed: int = Field(0, ge=0, le=MAX_SEED)
+    outputs: list[Name] | None = Field(None, min_length=1, max_length=1000)
+    resamples: int = Field(1000, ge=10, le=100_000)
+    confidence: float = Field(0.95, gt=0.5, lt=1.0)
+    chunk: int = Field(8192, ge=1, le=1_048_576)
+
+
 class SpecFile(_Strict):
     family: Name
     name: Name | None = None
@@ -114,6 +126,7 @@ class SpecFile(_Strict):
     constraints: dict[str, ConstraintSpec] = {}
     study: StudySpec | None = None
     doe: DoeSpec | None = None
+    sensitivity: SensitivitySpec | None = None
 
 
 class PresetFile(_Strict):
@@ -164,6 +177,32 @@ class Doe:
 
 
 @dataclass(frozen=True)
+class Sensitivity:
+    """A validated ``[sensitivity]`` table: global sensitivity of ``outputs`` to the spec's variables,
+    each uniform over its bounds (``docs/sensitivity.md``). ``method`` is ``"sobol"`` (``points`` base
+    points, a power of two: ``points (d + 2)`` evaluations) or ``"morris"`` (``trajectories`` on a grid
+    of ``levels``: ``trajectories (d + 1)`` evaluations)."""
+
+    method: str
+    outputs: tuple[str, ...]
+    points: int = 0
+    trajectories: int = 0
+    levels: int = 4
+    seed: int = 0
+    resamples: int = 1000
+    confidence: float = 0.95
+    chunk: int = 8192
+
+    def unit_points(self, d: int) -> np.ndarray:
+        """The design in the unit cube of ``d`` variables (:mod:`workbench.sensitivity`)."""
+        from workbench import sensitivity
+
+        if self.method == "sobol":
+            return sensitivity.sobol_design(d, self.points, self.seed)
+        return sensitivity.morris_design(d, self.trajectories, self.levels, self.seed)
+
+
+@dataclass(frozen=True)
 class Spec:
     """A validated problem spec, every quantity in SI."""
 
@@ -178,6 +217,7 @@ class Spec:
     constraints: list[Constraint] = field(default_factory=list)
     study: Study | None = None
     doe: Doe | None = None
+    sensitivity: Sensitivity | None = None
 
     @cached_property
     def sha256(self) -> str:
@@ -379,7 +419,7 @@ def load_spec(path: str | Path, roots: Roots = ()) -> Spec:
                 objectives=_objectives(path, family, shape),
                 constraints=_constraints(path, family, shape),
                 study=_study(path, shape, tunes=bool(shape.variables), roots=roots),
-                doe=_doe(path, family, shape))
+                doe=_doe(path, family, shape), sensitivity=_sensitivity(path, family, shape))
 
 
 def _name(path: Path, shape: SpecFile) -> str:
@@ -555,16 +595,52 @@ def _doe(path: Path, family: type[Family], shape: SpecFile) -> Doe | None:
             raise SpecError(path, "doe.file", f"{file} has a header and no points")
     else:
         n = int(d.points)
-    per_candidate = [o.name for o in family.outputs if not o.per_design]
-    outputs = d.outputs if d.outputs is not None else per_candidate
-    for i, name in enumerate(outputs):
-        if name not in per_candidate:
-            raise SpecError(path, f"doe.outputs[{i}]", f"{shown(name)} is not an output computed per point; "
-                                                       f"{did_you_mean(name, per_candidate)}")
-    wanted = [*shape.objectives, *shape.constraints]
-    outputs = [*dict.fromkeys([*outputs, *wanted])]
+    outputs = _point_outputs(path, family, shape, "doe", d.outputs, every=True)
     return Doe(design=d.design, points=n, outputs=tuple(outputs), levels=levels, seed=d.seed,
                file=None if d.file is None else str((path.parent / d.file).resolve()), chunk=d.chunk)
+
+
+def _point_outputs(path: Path, family: type[Family], shape: SpecFile, table: str, given: list[str] | None,
+                   every: bool) -> tuple[str, ...]:
+    """The outputs a sampling study keeps per point: ``given`` (checked to be computed per point), else
+    every such output (``every``) or the objectives and constraints; the objectives and constraints
+    always among them."""
+    per_candidate = [o.name for o in family.outputs if not o.per_design]
+    wanted = [*shape.objectives, *shape.constraints]
+    outputs = given if given is not None else per_candidate if every else wanted
+    for i, name in enumerate(outputs):
+        if name not in per_candidate:
+            raise SpecError(path, f"{table}.outputs[{i}]", f"{shown(name)} is not an output computed per "
+                                                           f"point; {did_you_mean(name, per_candidate)}")
+    return tuple(dict.fromkeys([*outputs, *wanted]))
+
+
+def _sensitivity(path: Path, family: type[Family], shape: SpecFile) -> Sensitivity | None:
+    """The ``[sensitivity]`` table checked: what its method takes, a power of two of Sobol' base points,
+    an even number of Morris levels, known outputs."""
+    t = shape.sensitivity
+    if t is None:
+        return None
+    if not shape.variables:
+        raise SpecError(path, "sensitivity", "a sensitivity study varies decision variables and this spec "
+                                             "has none; give [variables] with bounds")
+    size = "points" if t.method == "sobol" else "trajectories"
+    other = "trajectories" if t.method == "sobol" else "points"
+    if getattr(t, size) is None:
+        raise SpecError(path, f"sensitivity.{size}", f"method {t.method!r} needs {size!r}")
+    if getattr(t, other) is not None:
+        raise SpecError(path, f"sensitivity.{other}", f"method {t.method!r} takes {size!r}, not {other!r}")
+    if t.method == "sobol" and t.points & (t.points - 1):
+        low = 1 << (t.points.bit_length() - 1)
+        raise SpecError(path, "sensitivity.points", f"Sobol' indices need a power of two of base points: "
+                                                    f"got {t.points}, use {low} or {2 * low}")
+    if t.method == "morris" and t.levels % 2:
+        raise SpecError(path, "sensitivity.levels", f"a Morris grid needs an even number of levels, got "
+                                                    f"{t.levels}")
+    outputs = _point_outputs(path, family, shape, "sensitivity", t.outputs, every=False)
+    return Sensitivity(method=t.method, outputs=outputs, points=t.points or 0,
+                       trajectories=t.trajectories or 0, levels=t.levels, seed=t.seed,
+                       resamples=t.resamples, confidence=t.confidence, chunk=t.chunk)
 
 
 def load_preset(name_or_path: str | Path, roots: Roots = ()) -> SolverPreset:

@@ -35,9 +35,10 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_svg import FigureCanvasSVG
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
-from matplotlib.ticker import Formatter, MaxNLocator
+from matplotlib.ticker import Formatter, LogFormatter, MaxNLocator, ScalarFormatter
 
 from workbench.figures import (
+    BarChart,
     BodePlot,
     ContourPlot,
     LinePlot,
@@ -225,9 +226,12 @@ def _title_uses(group: str, texts: Sequence[str]) -> str:
 
 
 def _format_ticks(fig: Figure) -> None:
-    """Every axis of ``fig`` labelled by :class:`_TickFormatter` (minor ticks too on a log axis)."""
+    """Every numeric axis of ``fig`` labelled by :class:`_TickFormatter` (minor ticks too on a log axis);
+    an axis of named ticks (a bar chart's categories) keeps its names."""
     for ax in fig.axes:
         for axis in (ax.xaxis, ax.yaxis):
+            if not isinstance(axis.get_major_formatter(), (ScalarFormatter, LogFormatter)):
+                continue  # named ticks (FixedFormatter, FuncFormatter), not matplotlib's numeric default
             axis.set_major_formatter(_TickFormatter())
             if axis.get_scale() == "log":
                 axis.set_minor_formatter(_TickFormatter(minor=True))
@@ -471,8 +475,35 @@ def scatter_matrix_svg(plot: ScatterMatrix) -> str:
     return _to_svg(fig)
 
 
+@_styled
+def bar_chart_svg(plot: BarChart) -> str:
+    """Draw a :class:`~workbench.figures.BarChart`: per category (top down) one horizontal bar per
+    series in the colour cycle, its interval as an error bar, the legend outside the data."""
+    k, m = len(plot.categories), len(plot.values)
+    fig = Figure(figsize=(_SIZE[0], 0.9 + 0.28 * k * max(m, 1) + 0.2 * k), layout="constrained")
+    ax = fig.add_subplot()
+    height = 0.8 / max(m, 1)
+    rows = np.arange(k)[::-1]  # the first category on top
+    for s, (label, values) in enumerate(plot.values.items()):
+        y = rows + 0.4 - height * (s + 0.5)
+        ci = plot.intervals[label]
+        err = np.vstack([values - ci[:, 0], ci[:, 1] - values])
+        ax.barh(y, values, height=height * 0.92, color=f"C{s}", label=label)
+        ok = np.isfinite(err).all(axis=0)
+        if ok.any():
+            ax.errorbar(values[ok], y[ok], xerr=np.abs(err[:, ok]), fmt="none", ecolor="#333333",
+                        elinewidth=1, capsize=2.5)
+    ax.set_yticks(rows, plot.categories)
+    ax.grid(axis="y", visible=False)
+    ax.axvline(0.0, color="#555555", linewidth=0.8)
+    ax.set_xlabel(plot.xlabel)
+    ax.set_ylabel("input")
+    _legend_or_note(ax, "nothing to draw")
+    return _to_svg(fig)
+
+
 _DRAW = {LinePlot: line_plot_svg, MatrixTable: matrix_table_html, ContourPlot: contour_svg,
-         BodePlot: bode_svg, ScatterMatrix: scatter_matrix_svg}
+         BodePlot: bode_svg, ScatterMatrix: scatter_matrix_svg, BarChart: bar_chart_svg}
 
 
 def figure_markup(figure: FigureData) -> str:

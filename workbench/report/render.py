@@ -33,7 +33,9 @@ from workbench.report.plots import convergence_svg, ecdf_svg, figure_markup, par
 from workbench.result import Result
 
 if TYPE_CHECKING:
+    from workbench.sampling import Sampled
     from workbench.solvers.base import SolverPreset
+    from workbench.spec import Spec
     from workbench.store import Recipe, Sampling
 
 REFERENCE_ALGORITHM = "ipopt"  # presets of this algorithm ("casadi.ipopt") give the reference front
@@ -148,6 +150,33 @@ def render_doe(problem: Problem, sampling: Sampling, points: Mapping[str, np.nda
     page = doe_page(problem, sampling, dict(points), dict(failed or {}))
     return _write(out_dir, _template("doe.html").render(
         title=_title(problem), problem=problem_view(problem), page=page, figures=_drawn(page.figures),
+        reproduction=reproduction_view(sampling.recipe)))
+
+
+def render_sampling(spec: Spec, sampled: Sampled, out_dir: Path) -> Path:
+    """Write the report of a stored sampling study by its kind: a design of experiments
+    (:func:`render_doe`) or a sensitivity study (:func:`render_sensitivity`, its indices computed here)."""
+    from workbench.sampling import indices
+
+    problem, record = spec.build(), sampled.sampling
+    if record.kind == "sensitivity":
+        assert spec.sensitivity is not None
+        return render_sensitivity(problem, record, sampled.n_stored, indices(spec, sampled),
+                                  spec.sensitivity.confidence, out_dir, sampled.failed)
+    return render_doe(problem, record, sampled.points, out_dir, sampled.failed)
+
+
+def render_sensitivity(problem: Problem, sampling: Sampling, n_stored: int, found: Mapping[str, Any],
+                       confidence: float, out_dir: Path, failed: Mapping[int, str] | None = None) -> Path:
+    """Write the report of a global sensitivity study (``sensitivity.html``,
+    :func:`workbench.report.sensitivity.sensitivity_page`) to ``out_dir/index.html``: ``found`` the
+    indices per output (:func:`workbench.sampling.indices`)."""
+    from workbench.report.sensitivity import NEGLIGIBLE, interactions_text, sensitivity_page
+
+    page = sensitivity_page(problem, sampling, n_stored, dict(found), confidence, dict(failed or {}))
+    return _write(out_dir, _template("sensitivity.html").render(
+        title=_title(problem), problem=problem_view(problem), page=page, figures=_drawn(page.figures),
+        negligible=NEGLIGIBLE, interactions_text=interactions_text,
         reproduction=reproduction_view(sampling.recipe)))
 
 
