@@ -435,6 +435,14 @@ def cmd_sensitivity(args: argparse.Namespace) -> int:
     return _sample(args, spec, sampling.sensitivity_points(spec))
 
 
+def cmd_uncertainty(args: argparse.Namespace) -> int:
+    """Evaluate the spec's uncertain-parameter sample into DIR/results.sqlite, then write DIR/index.html."""
+    from workbench import sampling
+
+    spec = _load(args.spec)
+    return _sample(args, spec, sampling.uncertainty_points(spec))
+
+
 def _sample(args: argparse.Namespace, spec: Spec, points: PointSet) -> int:
     """Run a sampling study (:func:`workbench.sampling.sample`) into ``--out``/results.sqlite with a
     progress bar in points, then write its report; nothing is written before the points are made."""
@@ -647,6 +655,15 @@ def parser() -> argparse.ArgumentParser:
                    help="evaluate on the Dask cluster of this scheduler instead of local processes")
     p.add_argument("--out", help="output directory (default reports/<spec name>/sensitivity/)")
     p.set_defaults(fn=cmd_sensitivity)
+
+    p = sub.add_parser("uncertainty", help="propagate the spec's uncertain parameters ([uncertain.NAME]) "
+                                           "to its outputs at one design, into a SQLite store, then a report")
+    p.add_argument("spec", help="a problem spec with [uncertain.NAME] tables, as for validate")
+    p.add_argument("--workers", type=WORKERS, default=os.cpu_count() or 1, help="local worker processes")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="evaluate on the Dask cluster of this scheduler instead of local processes")
+    p.add_argument("--out", help="output directory (default reports/<spec name>/uncertainty/)")
+    p.set_defaults(fn=cmd_uncertainty)
 
     p = sub.add_parser("report", help="re-render DIR/index.html from DIR/results.sqlite without re-running")
     p.add_argument("dir", metavar="DIR", help="a directory 'workbench compare' or 'workbench run' wrote")

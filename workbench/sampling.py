@@ -23,8 +23,9 @@ from __future__ import annotations
 import hashlib
 import json
 import time
+from collections import Counter
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 from pathlib import Path
 from typing import Any
@@ -41,9 +42,11 @@ Progress = Callable[[int, int], None]
 
 @dataclass(frozen=True, eq=False)
 class PointSet:
-    """Points to evaluate on ``spec``: ``points`` is ``(n, n_var)`` in SI, its columns the spec's
-    decision variables in order; ``outputs`` the model outputs kept per point; ``kind`` and
-    ``settings`` say what made the points (shown in the report, kept in the store)."""
+    """Points to evaluate for ``spec``: ``points`` is ``(n, n_var)`` in SI, its columns the decision
+    variables, in order, of the spec they are evaluated on (``evaluated``, default ``spec`` itself;
+    an uncertainty study evaluates its uncertain parameters as the variables of a spec derived from
+    ``spec``); ``outputs`` the model outputs kept per point; ``kind`` and ``settings`` say what made the
+    points (shown in the report, kept in the store)."""
 
     spec: Spec
     kind: str
@@ -51,11 +54,17 @@ class PointSet:
     points: np.ndarray
     outputs: tuple[str, ...]
     chunk: int = 8192
+    evaluated: Spec | None = None
+
+    @property
+    def on(self) -> Spec:
+        """The spec the points are evaluated on."""
+        return self.evaluated or self.spec
 
     def __post_init__(self) -> None:
         points = np.ascontiguousarray(self.points, dtype=float)
-        if points.ndim != 2 or points.shape[1] != len(self.spec.variables) or not points.shape[0]:
-            raise ValueError(f"points of shape {points.shape} do not match the {len(self.spec.variables)} "
+        if points.ndim != 2 or points.shape[1] != len(self.on.variables) or not points.shape[0]:
+            raise ValueError(f"points of shape {points.shape} do not match the {len(self.on.variables)} "
                              "decision variables of the spec")
         if not np.isfinite(points).all():
             raise ValueError("the points must be finite")
@@ -66,7 +75,7 @@ class PointSet:
     def sha256(self) -> str:
         """The points, the outputs kept and the problem: the same study, the same hash (the chunk size
         does not count)."""
-        h = hashlib.sha256(json.dumps({"spec": self.spec.sha256, "kind": self.kind,
+        h = hashlib.sha256(json.dumps({"spec": self.spec.sha256, "on": self.on.sha256, "kind": self.kind,
                                        "outputs": list(self.outputs)}).encode())
         h.update(self.points.tobytes())
         return h.hexdigest()
@@ -74,7 +83,7 @@ class PointSet:
     def chunks(self, size: int) -> list[Chunk]:
         """The chunks of ``size`` points, in order."""
         n = self.points.shape[0]
-        return [Chunk(self.spec, self.sha256, i, start, self.points[start:start + size], self.outputs)
+        return [Chunk(self.on, self.sha256, i, start, self.points[start:start + size], self.outputs)
                 for i, start in enumerate(range(0, n, size))]
 
 
@@ -161,7 +170,7 @@ def sample(points: PointSet, store: Store | str | Path, executor: Any = None, *,
         record = opened.begin_sampling(Sampling(
             sha256=points.sha256, spec_sha256=spec.sha256, problem=spec.name, kind=points.kind,
             settings=dict(points.settings), n_points=points.points.shape[0], chunk=points.chunk,
-            variables=tuple(v.name for v in spec.variables), outputs=points.outputs, recipe=recipe))
+            variables=tuple(v.name for v in points.on.variables), outputs=points.outputs, recipe=recipe))
         done = {i for i, status in opened.chunks(record.sha256).items() if status == "ok"}
         chunks = points.chunks(record.chunk)
         todo = [c for c in chunks if c.index not in done]
@@ -206,8 +215,6 @@ def doe_points(spec: Spec, points: int | None = None) -> PointSet:
 
 
 def _resized(spec: Spec, points: int) -> Any:
-    from dataclasses import replace
-
     design = spec.doe
     assert design is not None
     if design.design in ("full_factorial", "file"):
@@ -315,3 +322,154 @@ def indices(spec: Spec, sampled: Sampled) -> dict[str, Any]:
                                         confidence=table.confidence, resamples=table.resamples,
                                         seed=table.seed)
     return out
+
+
+# ------------------------------------------------------------------ uncertainty propagation
+def uncertainty_points(spec: Spec) -> PointSet:
+    """The sample of ``spec``'s uncertain parameters (``[uncertain.NAME]``, ``[uncertainty]``) at its
+    design (``[uncertainty] at``, else the baselines), as a :class:`PointSet` evaluated on a spec derived
+    from ``spec``: the variables fixed at the design and the uncertain parameters made its variables.
+
+    Raises
+    ------
+    SpecError
+        The spec has no ``[uncertain.NAME]`` table.
+    """
+    from workbench.problems.base import Variable
+
+    u = spec.uncertainty
+    if u is None:
+        raise SpecError(spec.path, "uncertain", "no [uncertain.NAME] table; give each uncertain parameter a "
+                                                "distribution, e.g. [uncertain.cohesion] distribution = "
+                                                "\"normal\", mean = \"15 kPa\", sd = \"3 kPa\" "
+                                                "(docs/uncertainty.md)")
+    X = u.table()
+    family = spec.build().family
+    parameters = {k: v for k, v in spec.parameters.items() if k not in u.joint.names}
+    parameters |= u.at
+    variables = [Variable(name, float(X[:, j].min()), float(X[:, j].max()), family.parameter(name).unit,
+                          m.describe()) for j, (name, m) in enumerate(zip(u.joint.names, u.joint.marginals))]
+    evaluated = replace(spec, parameters=parameters, variables=variables, constraints=spec.constraints)
+    settings: dict[str, Any] = {"method": u.method, "points": u.points, "seed": u.seed,
+                                "replicates": u.replicates,
+                                "distributions": {n: m.describe() for n, m in zip(u.joint.names,
+                                                                                  u.joint.marginals)},
+                                "at": dict(u.at)}
+    if u.joint.correlation is not None:
+        settings["correlation"] = u.joint.correlation.tolist()
+    return PointSet(spec, "uncertainty", settings, X, u.outputs, u.chunk, evaluated=evaluated)
+
+
+def uncertainty(spec: Spec | str | Path, store: Store | str | Path, executor: Any = None, *,
+                roots: Roots = (), command: str | None = None, progress: Progress | None = None) -> Sampled:
+    """Evaluate the sample of ``spec``'s uncertain parameters into ``store`` (see :func:`sample`);
+    :func:`propagate` turns the result into estimates with intervals."""
+    if not isinstance(spec, Spec):
+        spec = load_spec(spec, list(roots))
+    return sample(uncertainty_points(spec), store, executor, command=command, progress=progress)
+
+
+@dataclass(frozen=True, eq=False)
+class OutputUncertainty:
+    """One output's distribution at the design: its mean, standard deviation and quantiles with
+    intervals, their convergence over the sample, the sorted values (an empirical CDF) and, when asked
+    for, its polynomial chaos expansion (or why it could not be fitted)."""
+
+    output: str
+    n: int
+    mean: Any  # workbench.uncertainty.Estimate
+    sd: Any
+    quantiles: dict[float, Any]
+    convergence: list[Any]
+    sorted_values: np.ndarray
+    chaos: Any = None  # workbench.chaos.PolynomialChaos
+    chaos_note: str | None = None
+
+
+@dataclass(frozen=True)
+class Violation:
+    """The probability (with its interval) that a constraint row is violated at the design."""
+
+    constraint: str
+    relation: str
+    limit: float
+    count: int
+    probability: Any  # workbench.uncertainty.Estimate
+
+
+@dataclass(frozen=True, eq=False)
+class Propagation:
+    """What the uncertain parameters do to the outputs at the design (:func:`propagate`)."""
+
+    n_points: int
+    n_outside: int
+    outside_reason: str | None
+    outside: Any  # Estimate of P(outside the model's domain)
+    outputs: dict[str, OutputUncertainty]
+    violations: list[Violation]
+    mean_method: str
+
+
+def _sizes(n: int) -> list[int]:
+    """Sample sizes of a convergence plot: powers of two from 16 up, and ``n``."""
+    if n < 16:
+        return []
+    return sorted({*(1 << k for k in range(4, n.bit_length()) if (1 << k) <= n), n})
+
+
+def propagate(spec: Spec, sampled: Sampled) -> Propagation:
+    """Estimates with intervals of each kept output, the probability of violating each constraint and of
+    leaving the model's domain, and the polynomial chaos check, from a stored uncertainty study.
+
+    Points outside the model's domain are counted apart and left out of the estimates. The mean's
+    interval is randomised QMC's (the spread of the replicates' means, :func:`workbench.uncertainty.
+    replicated_mean_estimate`) for a Sobol' or Halton sample whose points are all inside the domain, else
+    the t interval; the other intervals assume independent points (exact for ``mc``, conservative for
+    Latin hypercube, approximate for a scrambled sequence)."""
+    from workbench import chaos as pce
+    from workbench import uncertainty as uq
+
+    u = spec.uncertainty
+    assert u is not None
+    X = np.column_stack([sampled.points[f"x.{n}"] for n in u.joint.names])
+    inside = np.array([r is None for r in sampled.points["reason"]], dtype=bool)
+    n, n_in = X.shape[0], int(inside.sum())
+    reasons = [r for r in sampled.points["reason"] if r]
+    whole = n == sampled.sampling.n_points and n_in == n and u.replicates > 1
+    outputs = {}
+    for o in sampled.sampling.outputs:
+        y = sampled.points[f"output.{o}"]
+        ok = inside & np.isfinite(y)
+        values = y[ok]
+        if values.size < 4:
+            continue
+        mean = (uq.replicated_mean_estimate(values.reshape(u.replicates, -1), u.confidence) if whole
+                else uq.mean_estimate(values, u.confidence))
+        fit, note = None, None
+        if u.chaos_order is not None:
+            try:
+                fit = pce.fit_chaos(u.joint, X[ok], values, u.chaos_order)
+            except ValueError as exc:
+                note = str(exc)
+        outputs[o] = OutputUncertainty(
+            o, int(values.size), mean, uq.sd_estimate(values, u.confidence),
+            {q: uq.quantile_estimate(values, q, u.confidence) for q in u.quantiles},
+            uq.convergence(values, _sizes(values.size), u.quantiles, u.confidence) if _sizes(values.size)
+            else [],
+            np.sort(values), fit, note)
+    violations = []
+    problem = spec.build()
+    ineq, eq = problem.constraint_rows()
+    for c, relation, limit, _ in [*ineq, *eq]:
+        y = sampled.points[f"output.{c.name}"][inside]
+        tol = 1e-8 * max(abs(limit), 1e-12)
+        bad = (y > limit + tol) if relation == "<=" else (y < limit - tol) if relation == ">=" else \
+            (np.abs(y - limit) > tol)
+        count = int(bad.sum())
+        if n_in:
+            violations.append(Violation(c.name, relation, limit, count, uq.probability_estimate(count, n_in,
+                                                                                                 u.confidence)))
+    why = Counter(reasons).most_common(1)
+    return Propagation(n, n - n_in, why[0][0] if why else None,
+                       uq.probability_estimate(n - n_in, n, u.confidence), outputs, violations,
+                       "replicated" if whole else "t")

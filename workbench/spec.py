@@ -115,6 +115,31 @@ class SensitivitySpec(_Strict):
     chunk: int = Field(8192, ge=1, le=1_048_576)
 
 
+class UncertainSpec(_Strict):
+    distribution: Literal["normal", "lognormal", "uniform"]
+    mean: Any = None  # quantities in the parameter's unit, checked by to_si
+    sd: Any = None
+    median: Any = None
+    log_sd: Any = None  # dimensionless
+    cv: Any = None  # dimensionless
+    lower: Any = None
+    upper: Any = None
+    description: Text = ""
+
+
+class UncertaintySpec(_Strict):
+    method: Literal["mc", "sobol", "halton", "latin_hypercube"] = "sobol"
+    points: int = Field(4096, ge=16, le=MAX_DOE_POINTS)
+    seed: int = Field(0, ge=0, le=MAX_SEED)
+    correlation: list[list[float | int]] | None = Field(None, max_length=100)
+    chaos_order: int | None = Field(None, ge=1, le=12)
+    quantiles: list[float] = Field([0.05, 0.5, 0.95], min_length=1, max_length=20)
+    confidence: float = Field(0.95, gt=0.5, lt=1.0)
+    outputs: list[Name] | None = Field(None, min_length=1, max_length=1000)
+    chunk: int = Field(8192, ge=1, le=1_048_576)
+    at: dict[str, Any] = Field({}, max_length=1000)  # variable -> value (a quantity); default its baseline
+
+
 class SpecFile(_Strict):
     family: Name
     name: Name | None = None
@@ -127,6 +152,8 @@ class SpecFile(_Strict):
     study: StudySpec | None = None
     doe: DoeSpec | None = None
     sensitivity: SensitivitySpec | None = None
+    uncertain: dict[str, UncertainSpec] = Field({}, max_length=100)
+    uncertainty: UncertaintySpec | None = None
 
 
 class PresetFile(_Strict):
@@ -202,6 +229,39 @@ class Sensitivity:
         return sensitivity.morris_design(d, self.trajectories, self.levels, self.seed)
 
 
+REPLICATES = 8
+"""Independent scramblings of a Sobol' or Halton uncertainty sample: the mean's interval comes from the
+spread of their means (randomised QMC, Owen 1998), as one QMC sequence has no valid CLT interval."""
+
+
+@dataclass(frozen=True, eq=False)
+class Uncertainty:
+    """The validated ``[uncertain.NAME]`` and ``[uncertainty]`` tables: the uncertain parameters' joint
+    distribution (SI) and how it is sampled, at the design ``at`` (each variable's value, SI: the
+    table's ``at``, else the variable's baseline; ``docs/uncertainty.md``).
+
+    ``replicates`` independent scramblings (seeds ``seed``, ``seed + 1``, …) of ``points /
+    replicates`` points each make a randomised-QMC sample (1 for ``mc`` and ``latin_hypercube``)."""
+
+    joint: Any  # workbench.uncertainty.JointDistribution
+    method: str
+    points: int
+    outputs: tuple[str, ...]
+    at: dict[str, float] = field(default_factory=dict)
+    seed: int = 0
+    replicates: int = 1
+    chaos_order: int | None = None
+    quantiles: tuple[float, ...] = (0.05, 0.5, 0.95)
+    confidence: float = 0.95
+    chunk: int = 8192
+
+    def table(self) -> np.ndarray:
+        """The sample, ``(points, d)`` in SI, replicate after replicate."""
+        each = self.points // self.replicates
+        return np.vstack([self.joint.sample(each, self.method, self.seed + r)
+                          for r in range(self.replicates)])
+
+
 @dataclass(frozen=True)
 class Spec:
     """A validated problem spec, every quantity in SI."""
@@ -218,6 +278,7 @@ class Spec:
     study: Study | None = None
     doe: Doe | None = None
     sensitivity: Sensitivity | None = None
+    uncertainty: Uncertainty | None = None
 
     @cached_property
     def sha256(self) -> str:
@@ -419,7 +480,8 @@ def load_spec(path: str | Path, roots: Roots = ()) -> Spec:
                 objectives=_objectives(path, family, shape),
                 constraints=_constraints(path, family, shape),
                 study=_study(path, shape, tunes=bool(shape.variables), roots=roots),
-                doe=_doe(path, family, shape), sensitivity=_sensitivity(path, family, shape))
+                doe=_doe(path, family, shape), sensitivity=_sensitivity(path, family, shape),
+                uncertainty=_uncertainty(path, family, shape))
 
 
 def _name(path: Path, shape: SpecFile) -> str:
@@ -641,6 +703,81 @@ def _sensitivity(path: Path, family: type[Family], shape: SpecFile) -> Sensitivi
     return Sensitivity(method=t.method, outputs=outputs, points=t.points or 0,
                        trajectories=t.trajectories or 0, levels=t.levels, seed=t.seed,
                        resamples=t.resamples, confidence=t.confidence, chunk=t.chunk)
+
+
+def _uncertainty(path: Path, family: type[Family], shape: SpecFile) -> Uncertainty | None:
+    """The ``[uncertain.NAME]`` tables (each a numeric parameter of the family that is not a decision
+    variable, its distribution's values in the parameter's unit) and the ``[uncertainty]`` table
+    checked; the variables must have baselines, where the uncertainty is propagated."""
+    from workbench import uncertainty
+
+    if not shape.uncertain:
+        if shape.uncertainty is not None:
+            raise SpecError(path, "uncertainty", "no [uncertain.NAME] table gives a parameter a "
+                                                 "distribution; add one per uncertain parameter")
+        return None
+    known = {p.name: p for p in family.parameters}
+    marginals = []
+    for name, u in shape.uncertain.items():
+        key = f"uncertain.{name}"
+        if name not in known:
+            raise SpecError(path, key, f"unknown parameter of {family.name}; {did_you_mean(name, known)}")
+        p = known[name]
+        if p.choices or p.parse is not None:
+            raise SpecError(path, key, "is not a numeric parameter; only a number can be uncertain")
+        if name in shape.variables:
+            raise SpecError(path, key, "is a decision variable; a parameter is either chosen (bounds) or "
+                                       "uncertain (a distribution), not both")
+        values = {}
+        for field_name in ("mean", "sd", "median", "lower", "upper", "log_sd", "cv"):
+            raw = getattr(u, field_name)
+            if raw is not None:
+                unit = "" if field_name in ("log_sd", "cv") else p.unit
+                values[field_name] = to_si(raw, unit, path, f"{key}.{field_name}")
+        try:
+            marginals.append(uncertainty.marginal(u.distribution, **values))
+        except ValueError as exc:
+            raise SpecError(path, key, str(exc)) from None
+    t = shape.uncertainty or UncertaintySpec()
+    for name in t.at:
+        if name not in shape.variables:
+            raise SpecError(path, f"uncertainty.at.{name}", f"not a decision variable; "
+                                                            f"{did_you_mean(name, shape.variables)}")
+    missing = [v for v, spec in shape.variables.items() if spec.baseline is None and v not in t.at]
+    if missing:
+        raise SpecError(path, f"uncertainty.at.{missing[0]}", "the uncertainty is propagated at one design: "
+                        "give each decision variable a value here or a baseline")
+    at = {}
+    for v in _variables(path, family, shape):
+        if v.name in t.at:
+            value = to_si(t.at[v.name], v.unit, path, f"uncertainty.at.{v.name}")
+            if not v.lower <= value <= v.upper:
+                raise SpecError(path, f"uncertainty.at.{v.name}",
+                                f"{value:g} is outside the variable's bounds {v.lower:g} … {v.upper:g} "
+                                f"{v.unit}")
+            at[v.name] = value
+        else:
+            at[v.name] = float(v.baseline)
+    names = tuple(shape.uncertain)
+    try:
+        joint = uncertainty.JointDistribution(names, tuple(marginals), None if t.correlation is None
+                                              else np.array(t.correlation, dtype=float))
+    except ValueError as exc:
+        raise SpecError(path, "uncertainty.correlation", f"{exc} (rows and columns in the order of the "
+                                                         f"[uncertain] tables: {', '.join(names)})") from None
+    replicates = REPLICATES if t.method in ("sobol", "halton") else 1
+    each = t.points // replicates
+    if t.method == "sobol" and each & (each - 1) or t.points % replicates:
+        size = "a power of two of points" if t.method == "sobol" else "an equal number of points"
+        raise SpecError(path, "uncertainty.points", f"a {t.method} sample is {replicates} scramblings of "
+                        f"{size} each: got {t.points}; use e.g. {replicates * 512} or {replicates * 1024}")
+    for i, q in enumerate(t.quantiles):
+        if not 0.0 < q < 1.0:
+            raise SpecError(path, f"uncertainty.quantiles[{i}]", f"{shown(q)} is not a probability in (0, 1)")
+    outputs = _point_outputs(path, family, shape, "uncertainty", t.outputs, every=False)
+    return Uncertainty(joint=joint, method=t.method, points=t.points, outputs=outputs, at=at, seed=t.seed,
+                       replicates=replicates, chaos_order=t.chaos_order, quantiles=tuple(t.quantiles),
+                       confidence=t.confidence, chunk=t.chunk)
 
 
 def load_preset(name_or_path: str | Path, roots: Roots = ()) -> SolverPreset:

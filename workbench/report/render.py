@@ -155,10 +155,19 @@ def render_doe(problem: Problem, sampling: Sampling, points: Mapping[str, np.nda
 
 def render_sampling(spec: Spec, sampled: Sampled, out_dir: Path) -> Path:
     """Write the report of a stored sampling study by its kind: a design of experiments
-    (:func:`render_doe`) or a sensitivity study (:func:`render_sensitivity`, its indices computed here)."""
+    (:func:`render_doe`), a sensitivity study (:func:`render_sensitivity`, its indices computed here) or
+    an uncertainty study (``uncertainty.html``, :func:`workbench.report.uncertainty.uncertainty_page`)."""
     from workbench.sampling import indices
 
     problem, record = spec.build(), sampled.sampling
+    if record.kind == "uncertainty":
+        from workbench.report.uncertainty import uncertainty_page
+        from workbench.sampling import propagate
+
+        page = uncertainty_page(spec, problem, record, propagate(spec, sampled))
+        return _write(out_dir, _template("uncertainty.html").render(
+            title=_title(problem), problem=problem_view(problem), page=page, figures=_drawn(page.figures),
+            reproduction=reproduction_view(record.recipe)))
     if record.kind == "sensitivity":
         assert spec.sensitivity is not None
         return render_sensitivity(problem, record, sampled.n_stored, indices(spec, sampled),
