@@ -40,7 +40,8 @@ def test_a_doe_page_in_the_browser(name: str, width: int, doe_pages, check_page)
     _check_plots(probe["plots"])
     assert sum("Main effects on" in p["caption"] for p in probe["plots"]) >= 1
     assert any("over every variable" in p["caption"] for p in probe["plots"])  # the scatter matrix
-    assert any("grey hatched where infeasible" in p["caption"] for p in probe["plots"])  # a response surface
+    assert any("minimised) over" in p["caption"] or "maximised) over" in p["caption"]
+               for p in probe["plots"])  # a response surface (the probe keeps 80 characters of a caption)
     objective, best, _ = CASES[name]
     with sqlite3.connect(out / "results.sqlite") as db:
         (table,) = db.execute("SELECT points_table FROM samplings").fetchone()
