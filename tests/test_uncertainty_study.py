@@ -62,7 +62,7 @@ def test_the_thrust_estimates_hold_the_quadrature_values(tmp_path: Path, method:
     found = sampling.propagate(spec, sampling.uncertainty(spec, tmp_path / f"{method}.sqlite"))
     mean, sd, p_fail = _exact()
     thrust = found.outputs["maximum_thrust"]
-    assert found.mean_method == ("replicated" if method == "sobol" else "t")
+    assert found.mean_method == {"maximum_thrust": "replicated" if method == "sobol" else "t"}
     # each 95 % interval holds the exact value (the quadratures are good to 1e-10)
     assert thrust.mean.lower <= mean <= thrust.mean.upper, (thrust.mean, mean)
     assert thrust.sd.lower <= sd <= thrust.sd.upper, (thrust.sd, sd)

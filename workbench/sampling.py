@@ -343,6 +343,10 @@ def uncertainty_points(spec: Spec) -> PointSet:
                                                 "distribution, e.g. [uncertain.cohesion] distribution = "
                                                 "\"normal\", mean = \"15 kPa\", sd = \"3 kPa\" "
                                                 "(docs/uncertainty.md)")
+    missing = [v.name for v in spec.variables if v.name not in u.at]
+    if missing:
+        raise SpecError(spec.path, f"uncertainty.at.{missing[0]}", "the uncertainty is propagated at one "
+                                   "design: give each decision variable a value here or a baseline")
     X = u.table()
     family = spec.build().family
     parameters = {k: v for k, v in spec.parameters.items() if k not in u.joint.names}
@@ -407,7 +411,7 @@ class Propagation:
     outside: Any  # Estimate of P(outside the model's domain)
     outputs: dict[str, OutputUncertainty]
     violations: list[Violation]
-    mean_method: str
+    mean_method: dict[str, str]
 
 
 def _sizes(n: int) -> list[int]:
@@ -421,11 +425,11 @@ def propagate(spec: Spec, sampled: Sampled) -> Propagation:
     """Estimates with intervals of each kept output, the probability of violating each constraint and of
     leaving the model's domain, and the polynomial chaos check, from a stored uncertainty study.
 
-    Points outside the model's domain are counted apart and left out of the estimates. The mean's
-    interval is randomised QMC's (the spread of the replicates' means, :func:`workbench.uncertainty.
-    replicated_mean_estimate`) for a Sobol' or Halton sample whose points are all inside the domain, else
-    the t interval; the other intervals assume independent points (exact for ``mc``, conservative for
-    Latin hypercube, approximate for a scrambled sequence)."""
+    Points outside the model's domain are counted apart and left out of the estimates. An output's mean
+    interval (``mean_method``) is randomised QMC's (the spread of the replicates' means,
+    :func:`workbench.uncertainty.replicated_mean_estimate`) for a Sobol' or Halton sample where it has
+    a value at every point, else the t interval; the other intervals assume independent points (exact
+    for ``mc``, conservative for Latin hypercube, approximate for a scrambled sequence)."""
     from workbench import chaos as pce
     from workbench import uncertainty as uq
 
@@ -435,16 +439,18 @@ def propagate(spec: Spec, sampled: Sampled) -> Propagation:
     inside = np.array([r is None for r in sampled.points["reason"]], dtype=bool)
     n, n_in = X.shape[0], int(inside.sum())
     reasons = [r for r in sampled.points["reason"] if r]
-    whole = n == sampled.sampling.n_points and n_in == n and u.replicates > 1
-    outputs = {}
+    whole = n == sampled.sampling.n_points and u.replicates > 1
+    outputs, methods = {}, {}
     for o in sampled.sampling.outputs:
         y = sampled.points[f"output.{o}"]
         ok = inside & np.isfinite(y)
         values = y[ok]
         if values.size < 4:
             continue
-        mean = (uq.replicated_mean_estimate(values.reshape(u.replicates, -1), u.confidence) if whole
+        replicated = whole and values.size == n  # every point of every scrambling has a value
+        mean = (uq.replicated_mean_estimate(values.reshape(u.replicates, -1), u.confidence) if replicated
                 else uq.mean_estimate(values, u.confidence))
+        methods[o] = "replicated" if replicated else "t"
         fit, note = None, None
         if u.chaos_order is not None:
             try:
@@ -471,5 +477,4 @@ def propagate(spec: Spec, sampled: Sampled) -> Propagation:
                                                                                                  u.confidence)))
     why = Counter(reasons).most_common(1)
     return Propagation(n, n - n_in, why[0][0] if why else None,
-                       uq.probability_estimate(n - n_in, n, u.confidence), outputs, violations,
-                       "replicated" if whole else "t")
+                       uq.probability_estimate(n - n_in, n, u.confidence), outputs, violations, methods)

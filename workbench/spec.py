@@ -140,6 +140,25 @@ class UncertaintySpec(_Strict):
     at: dict[str, Any] = Field({}, max_length=1000)  # variable -> value (a quantity); default its baseline
 
 
+class StatisticSpec(_Strict):
+    statistic: Literal["mean", "sd", "mean_plus_k_sd", "mean_minus_k_sd", "quantile"] = "mean"
+    k: float | None = Field(None, ge=0.0, le=10.0)
+    q: float | None = Field(None, gt=0.0, lt=1.0)
+
+
+class ChanceSpec(_Strict):
+    probability: float = Field(gt=0.0, lt=0.5)
+
+
+class RobustSpec(_Strict):
+    samples: int = Field(64, ge=4, le=4096)
+    method: Literal["mc", "sobol", "halton", "latin_hypercube"] = "sobol"
+    seed: int = Field(0, ge=0, le=MAX_SEED)
+    objectives: dict[str, StatisticSpec] = Field({}, max_length=100)
+    chance: dict[str, ChanceSpec] = Field({}, max_length=100)
+    check_points: int = Field(4096, ge=64, le=10_000_000)
+
+
 class SpecFile(_Strict):
     family: Name
     name: Name | None = None
@@ -154,6 +173,7 @@ class SpecFile(_Strict):
     sensitivity: SensitivitySpec | None = None
     uncertain: dict[str, UncertainSpec] = Field({}, max_length=100)
     uncertainty: UncertaintySpec | None = None
+    robust: RobustSpec | None = None
 
 
 class PresetFile(_Strict):
@@ -262,6 +282,23 @@ class Uncertainty:
                           for r in range(self.replicates)])
 
 
+@dataclass(frozen=True, eq=False)
+class Robust:
+    """A validated ``[robust]`` table: the problem is posed on statistics of the outputs over a fixed
+    sample (common random numbers) of the ``[uncertain.NAME]`` parameters (``docs/robust.md``).
+
+    ``statistics`` maps an output to its :class:`~workbench.problems.robust_model.Statistic` (the
+    objectives' as the table gives them, a chance-constrained output's the quantile its probability
+    sets); ``sample`` is ``(samples, d)`` in SI; ``settings`` what made it (for the hash)."""
+
+    statistics: dict[str, Any]
+    sample: np.ndarray
+    joint: Any
+    settings: dict[str, Any]
+    check_points: int = 4096
+    seed: int = 0
+
+
 @dataclass(frozen=True)
 class Spec:
     """A validated problem spec, every quantity in SI."""
@@ -279,6 +316,7 @@ class Spec:
     doe: Doe | None = None
     sensitivity: Sensitivity | None = None
     uncertainty: Uncertainty | None = None
+    robust: Robust | None = None
 
     @cached_property
     def sha256(self) -> str:
@@ -293,11 +331,22 @@ class Spec:
                 "variables": [vars(v) for v in self.variables],
                 "objectives": [vars(o) for o in self.objectives],
                 "constraints": [vars(c) for c in self.constraints]}
+        if self.robust is not None:  # a robust problem: its statistics and its sample define it
+            body["robust"] = self.robust.settings
         return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()
 
     def build(self) -> Problem:
-        """The Problem this spec states."""
-        return Problem(name=self.name, family=FAMILIES[self.family](), parameters=dict(self.parameters),
+        """The Problem this spec states: on its family's model, or with a ``[robust]`` table on the
+        statistics of its outputs over the uncertain parameters' sample
+        (:class:`~workbench.problems.robust_model.RobustModel`)."""
+        family = FAMILIES[self.family]()
+        if self.robust is not None:
+            from workbench.problems.robust_model import RobustModel
+
+            r = self.robust
+            family = RobustModel(family, r.joint.names, r.sample, r.statistics, r.joint, r.check_points,
+                                 r.seed)
+        return Problem(name=self.name, family=family, parameters=dict(self.parameters),
                        variables=list(self.variables), objectives=list(self.objectives),
                        constraints=list(self.constraints), title=self.title,
                        spec_sha256=self.sha256)
@@ -481,7 +530,7 @@ def load_spec(path: str | Path, roots: Roots = ()) -> Spec:
                 constraints=_constraints(path, family, shape),
                 study=_study(path, shape, tunes=bool(shape.variables), roots=roots),
                 doe=_doe(path, family, shape), sensitivity=_sensitivity(path, family, shape),
-                uncertainty=_uncertainty(path, family, shape))
+                uncertainty=_uncertainty(path, family, shape), robust=_robust(path, family, shape))
 
 
 def _name(path: Path, shape: SpecFile) -> str:
@@ -743,11 +792,7 @@ def _uncertainty(path: Path, family: type[Family], shape: SpecFile) -> Uncertain
         if name not in shape.variables:
             raise SpecError(path, f"uncertainty.at.{name}", f"not a decision variable; "
                                                             f"{did_you_mean(name, shape.variables)}")
-    missing = [v for v, spec in shape.variables.items() if spec.baseline is None and v not in t.at]
-    if missing:
-        raise SpecError(path, f"uncertainty.at.{missing[0]}", "the uncertainty is propagated at one design: "
-                        "give each decision variable a value here or a baseline")
-    at = {}
+    at = {}  # a variable without a value here or a baseline is refused when the study runs
     for v in _variables(path, family, shape):
         if v.name in t.at:
             value = to_si(t.at[v.name], v.unit, path, f"uncertainty.at.{v.name}")
@@ -756,7 +801,7 @@ def _uncertainty(path: Path, family: type[Family], shape: SpecFile) -> Uncertain
                                 f"{value:g} is outside the variable's bounds {v.lower:g} … {v.upper:g} "
                                 f"{v.unit}")
             at[v.name] = value
-        else:
+        elif v.baseline is not None:
             at[v.name] = float(v.baseline)
     names = tuple(shape.uncertain)
     try:
@@ -778,6 +823,59 @@ def _uncertainty(path: Path, family: type[Family], shape: SpecFile) -> Uncertain
     return Uncertainty(joint=joint, method=t.method, points=t.points, outputs=outputs, at=at, seed=t.seed,
                        replicates=replicates, chaos_order=t.chaos_order, quantiles=tuple(t.quantiles),
                        confidence=t.confidence, chunk=t.chunk)
+
+
+def _robust(path: Path, family: type[Family], shape: SpecFile) -> Robust | None:
+    """The ``[robust]`` table checked against the objectives, the constraints (a chance constraint has
+    one limit, ``min`` or ``max``) and the ``[uncertain.NAME]`` tables; the common sample drawn."""
+    from workbench.problems.robust_model import Statistic
+
+    t = shape.robust
+    if t is None:
+        return None
+    if not shape.uncertain:
+        raise SpecError(path, "robust", "a robust problem needs uncertain parameters; give each a "
+                                        "distribution in an [uncertain.NAME] table")
+    statistics: dict[str, Any] = {}
+    for name, o in t.objectives.items():
+        key = f"robust.objectives.{name}"
+        if name not in shape.objectives:
+            raise SpecError(path, key, f"not an objective of the spec; "
+                                       f"{did_you_mean(name, shape.objectives)}")
+        needs = {"mean_plus_k_sd": "k", "mean_minus_k_sd": "k", "quantile": "q"}.get(o.statistic)
+        for arg in ("k", "q"):
+            if (getattr(o, arg) is not None) != (arg == needs):
+                what = "needs" if arg == needs else "does not take"
+                raise SpecError(path, f"{key}.{arg}", f"statistic {o.statistic!r} {what} {arg!r}")
+        statistics[name] = Statistic(o.statistic, k=o.k or 0.0, q=o.q if o.q is not None else 0.5)
+    for name, c in t.chance.items():
+        key = f"robust.chance.{name}"
+        limits = shape.constraints.get(name)
+        if limits is None:
+            raise SpecError(path, key, f"not a constraint of the spec; "
+                                       f"{did_you_mean(name, shape.constraints)}")
+        sides = [side for side in ("min", "max", "equal") if getattr(limits, side) is not None]
+        if sides not in (["min"], ["max"]):
+            raise SpecError(path, key, f"a chance constraint bounds one side: the constraint has "
+                                       f"{' and '.join(sides)}; give it only min or only max")
+        if name in statistics:
+            raise SpecError(path, key, "is also a robust objective; an output takes one statistic")
+        limit = to_si(getattr(limits, sides[0]), family.output(name).unit, path,
+                      f"constraints.{name}.{sides[0]}")
+        statistics[name] = Statistic("chance", q=c.probability, limit=limit, side=sides[0])
+    u = _uncertainty(path, family, shape)
+    assert u is not None
+    if t.method == "sobol" and t.samples & (t.samples - 1):
+        low = 1 << (t.samples.bit_length() - 1)
+        raise SpecError(path, "robust.samples", f"a Sobol' sample keeps its balance only with a power of two "
+                                                f"of points: got {t.samples}, use {low} or {2 * low}")
+    sample = u.joint.sample(t.samples, t.method, t.seed)
+    settings = {"samples": t.samples, "method": t.method, "seed": t.seed,
+                "statistics": {k: vars(v) for k, v in statistics.items()},
+                "distributions": [m.describe() for m in u.joint.marginals], "names": list(u.joint.names),
+                "correlation": None if u.joint.correlation is None else u.joint.correlation.tolist()}
+    return Robust(statistics=statistics, sample=sample, joint=u.joint, settings=settings,
+                  check_points=t.check_points, seed=t.seed)
 
 
 def load_preset(name_or_path: str | Path, roots: Roots = ()) -> SolverPreset:

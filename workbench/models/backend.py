@@ -69,6 +69,15 @@ maximum = _dispatch(np.maximum, ca.fmax, "Elementwise maximum (``casadi.fmax`` s
 minimum = _dispatch(np.minimum, ca.fmin, "Elementwise minimum (``casadi.fmin`` symbolically).")
 
 
+def normal_cdf(x: Any) -> Any:
+    """The standard normal CDF ``Φ(x) = (1 + erf(x / √2)) / 2``."""
+    if is_symbolic(x):
+        return 0.5 * (1.0 + ca.erf(x / np.sqrt(2.0)))
+    from scipy.special import ndtr
+
+    return ndtr(x)
+
+
 def where(cond: Any, a: Any, b: Any) -> Any:
     """``a`` where ``cond`` holds, else ``b`` (``casadi.if_else`` symbolically)."""
     if is_symbolic(cond, a, b):
