@@ -18,6 +18,10 @@ new point is
 that :meth:`GaussianProcess.expression` writes out in CasADi. :meth:`GaussianProcess.predict_sd` is
 the predictive standard deviation of a new observation at ``x`` (R&W Eq. 2.26 plus the noise
 variance), in raw output units.
+
+:func:`restore_gp` rebuilds a fitted process from its hyper-parameters, standardised training data and
+weights ``α`` (a saved surrogate, :mod:`workbench.surrogates.io`) without a new hyper-parameter search;
+its posterior mean is the original's bit for bit.
 """
 
 from __future__ import annotations
@@ -28,14 +32,22 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from workbench.surrogates.base import Scaling, check_inputs, check_training
+from workbench.surrogates.base import Scaling, check_inputs, check_outputs, check_training
 
-__all__ = ["GaussianProcess", "fit_gp"]
+__all__ = ["GaussianProcess", "fit_gp", "restore_gp"]
 
 AMPLITUDE_BOUNDS = (1e-3, 1e3)       # σ_f², in units of the output variance
 LENGTH_SCALE_BOUNDS = (1e-2, 1e3)    # ℓ_j, in normalised input units (the box has width 2)
 NOISE_BOUNDS = (1e-10, 1.0)          # σ_n², in units of the output variance
 MAX_ITERATIONS = 200                 # of each L-BFGS-B search of the hyper-parameters
+
+
+def _kernel(amplitude: float, length_scales: np.ndarray, noise: float) -> Any:
+    """``σ_f² · RBF(ℓ) + WhiteKernel(σ_n²)`` (module docstring) with the search bounds of this module."""
+    from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
+
+    return (ConstantKernel(amplitude, AMPLITUDE_BOUNDS) * RBF(length_scales, LENGTH_SCALE_BOUNDS)
+            + WhiteKernel(noise, NOISE_BOUNDS))
 
 
 def _lbfgsb(objective: Any, theta0: np.ndarray, bounds: np.ndarray) -> tuple[np.ndarray, float]:
@@ -122,7 +134,6 @@ def fit_gp(X: Any, y: Any, seed: int = 0, restarts: int = 5) -> GaussianProcess:
         One line saying what is wrong and what is allowed.
     """
     from sklearn.gaussian_process import GaussianProcessRegressor
-    from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 
     X, y = check_training(X, y, min_points=2)
     n, d = X.shape
@@ -133,11 +144,52 @@ def fit_gp(X: Any, y: Any, seed: int = 0, restarts: int = 5) -> GaussianProcess:
         raise ValueError(f"seed = {seed!r}: allowed an integer ≥ 0")
     if int(restarts) != restarts or restarts < 0:
         raise ValueError(f"restarts = {restarts!r}: allowed an integer ≥ 0")
-    kernel = (ConstantKernel(1.0, AMPLITUDE_BOUNDS) * RBF(np.ones(d), LENGTH_SCALE_BOUNDS)
-              + WhiteKernel(1e-2, NOISE_BOUNDS))
+    kernel = _kernel(1.0, np.ones(d), 1e-2)
     x_scaling = Scaling.of(X)
     y_mean = float(y.mean())
     regressor = GaussianProcessRegressor(kernel, optimizer=_lbfgsb, n_restarts_optimizer=int(restarts),
                                          random_state=int(seed))
     regressor.fit(x_scaling.forward(X), (y - y_mean) / y_sd)
     return GaussianProcess(x_scaling=x_scaling, y_mean=y_mean, y_sd=y_sd, regressor=regressor)
+
+
+def restore_gp(x_scaling: Scaling, y_mean: float, y_sd: float, amplitude: float, length_scales: Any,
+               noise: float, inputs: Any, targets: Any, alpha: Any) -> GaussianProcess:
+    """A fitted :class:`GaussianProcess` rebuilt from what defines it, with no hyper-parameter search.
+
+    Parameters
+    ----------
+    x_scaling, y_mean, y_sd
+        As the fitted process's fields.
+    amplitude, length_scales, noise
+        ``σ_f²``, ``ℓ`` (``(d,)``) and ``σ_n²`` (:attr:`GaussianProcess.amplitude` …).
+    inputs, targets
+        The normalised training inputs ``z_i`` (``(n, d)``, the regressor's ``X_train_``) and standardised
+        outputs ``u_i`` (``(n,)``, its ``y_train_``).
+    alpha
+        The weights ``α = (K + σ_n² I)⁻¹ u`` (``(n,)``, its ``alpha_``), kept as given: recomputing them
+        from a Cholesky factor would change them by round-off, by up to ``cond(K) · eps`` relative for a
+        near-interpolating fit. The factor itself is recomputed (scikit-learn's fit with the
+        optimizer off); only :meth:`GaussianProcess.predict_sd` uses it.
+
+    Raises
+    ------
+    ValueError
+        One line, for inconsistent shapes or non-finite values.
+    """
+    from sklearn.gaussian_process import GaussianProcessRegressor
+
+    Z = check_inputs(inputs, "inputs")
+    n, d = Z.shape
+    u = check_outputs(targets, "targets", n)
+    a = check_outputs(alpha, "alpha", n)
+    ell = np.asarray(length_scales, dtype=float)
+    if ell.shape != (d,) or x_scaling.lower.shape != (d,) or not np.all(np.isfinite(ell) & (ell > 0)):
+        raise ValueError(f"length scales of shape {ell.shape} and scaling of {x_scaling.lower.shape}: "
+                         f"allowed ({d},) each, one per input, positive length scales")
+    if not all(np.isfinite(v) and v > 0 for v in (amplitude, noise, y_sd)) or not np.isfinite(y_mean):
+        raise ValueError("amplitude, noise and y_sd: allowed finite numbers > 0 (and a finite y_mean)")
+    regressor = GaussianProcessRegressor(_kernel(float(amplitude), ell, float(noise)), optimizer=None)
+    regressor.fit(Z, u)
+    regressor.alpha_ = a.copy()
+    return GaussianProcess(x_scaling=x_scaling, y_mean=float(y_mean), y_sd=float(y_sd), regressor=regressor)

@@ -43,7 +43,7 @@ import scipy.sparse as sp
 
 from workbench.surrogates.base import Scaling, check_inputs, check_outputs
 
-__all__ = ["FREE", "KERNELS", "MAX_ROWS", "SVR", "Kernel", "fit_svr"]
+__all__ = ["FREE", "KERNELS", "MAX_ROWS", "SVR", "Kernel", "fit_svr", "scale_gamma"]
 
 KernelName = Literal["linear", "rbf", "poly"]
 KERNELS: tuple[str, ...] = get_args(KernelName)
@@ -151,6 +151,13 @@ def _bias(alpha: np.ndarray, alpha_star: np.ndarray, r: np.ndarray, C: float, ep
     return 0.5 * (float(lower.max()) + float(upper.min())), False
 
 
+def scale_gamma(Xn: np.ndarray) -> float:
+    """scikit-learn's ``gamma="scale"``: ``1 / (d · Var(x_n))`` over all entries of the normalised inputs
+    ``Xn`` (``(n, d)``), or 1 when they do not vary."""
+    var = float(np.var(Xn))
+    return 1.0 / (Xn.shape[1] * var) if var > 0 else 1.0
+
+
 def fit_svr(X: Any, y: Any, C: float = 1.0, epsilon: float = 0.1, kernel: KernelName = "rbf",
             gamma: float | Literal["scale"] = "scale", degree: int = 3, coef0: float = 0.0) -> SVR:
     """Fit an ε-SVR by solving its dual QP (Eqs. 5.14–5.15) with OSQP.
@@ -195,8 +202,7 @@ def fit_svr(X: Any, y: Any, C: float = 1.0, epsilon: float = 0.1, kernel: Kernel
     if isinstance(gamma, str):
         if gamma != "scale":
             raise ValueError(f"gamma = {gamma!r}: allowed a finite number > 0 or 'scale'")
-        var = float(Xn.var())
-        gamma = 1.0 / (d * var) if var > 0 else 1.0
+        gamma = scale_gamma(Xn)
     k = Kernel(kernel, float(gamma), degree, float(coef0))
     K = k.matrix(Xn, Xn)
     Kt = sp.triu(K, format="csc")
