@@ -443,6 +443,36 @@ def cmd_uncertainty(args: argparse.Namespace) -> int:
     return _sample(args, spec, sampling.uncertainty_points(spec))
 
 
+def cmd_surrogate(args: argparse.Namespace) -> int:
+    """Fit surrogates of the spec's objectives and constraints, write DIR/surrogates.json and the
+    training report DIR/index.html."""
+    from workbench import fitting, study
+    from workbench.report import render_fitting
+
+    spec = _load(args.spec)
+    kinds = None
+    if args.kinds:
+        from workbench.surrogates.io import KINDS
+
+        kinds = [k.strip() for k in args.kinds.split(",")]
+        unknown = [k for k in kinds if k not in KINDS]
+        if unknown:
+            raise SpecError("--kinds", args.kinds, f"unknown kind {unknown[0]!r}; allowed: "
+                                                   f"{', '.join(KINDS)}")
+    if args.data is not None and not Path(args.data).is_file():
+        raise SpecError("--data", args.data, "is not a file; give a CSV of measurements")
+    out = _report_dir(spec, args.out, "surrogate")
+    with study.open_executor(args.workers, args.scheduler) as executor:
+        fitted = fitting.fit(spec, out, executor, data=args.data, kinds=kinds, repeats=args.repeats,
+                             points=args.points, max_points=args.max_points)
+    page = render_fitting(fitted, out)
+    for name, t in fitted.trainings.items():
+        best = t.result(t.best)
+        print(f"{name}: best {t.best}, test R² {best.final.test.r2:.4f}, RMSE {best.final.test.rmse:.4g}")
+    print(f"{spec.name}: {fitted.source}; surrogates: {fitted.file}\nreport: {page}")
+    return 0
+
+
 def _sample(args: argparse.Namespace, spec: Spec, points: PointSet) -> int:
     """Run a sampling study (:func:`workbench.sampling.sample`) into ``--out``/results.sqlite with a
     progress bar in points, then write its report; nothing is written before the points are made."""
@@ -664,6 +694,24 @@ def parser() -> argparse.ArgumentParser:
                    help="evaluate on the Dask cluster of this scheduler instead of local processes")
     p.add_argument("--out", help="output directory (default reports/<spec name>/uncertainty/)")
     p.set_defaults(fn=cmd_uncertainty)
+
+    p = sub.add_parser("surrogate", help="fit surrogates (MLP, SVR, ANFIS, TS fuzzy, GP) of the spec's "
+                                         "objectives and constraints to its design of experiments or to "
+                                         "measurements; write DIR/surrogates.json and a report")
+    p.add_argument("spec", help="a problem spec with a [doe] table (or give --data), as for validate")
+    p.add_argument("--data", help="a CSV of measurements, header 'name [unit]' per variable and output")
+    p.add_argument("--kinds", help="comma-separated kinds to train (default: mlp,svr,anfis,ts_fuzzy,gp)")
+    p.add_argument("--repeats", type=_integer(2, 100, "allowed: 2 … 100"), default=5,
+                   help="repeated shuffled train/validation/test splits (default 5)")
+    p.add_argument("--points", type=_integer(1, 100_000_000, "points"),
+                   help="resize the spec's design of experiments (as for doe)")
+    p.add_argument("--max-points", type=_integer(20, 1_000_000, "allowed: 20 … 1000000"), default=400,
+                   help="train on at most this many points, a seeded random subset (default 400)")
+    p.add_argument("--workers", type=WORKERS, default=os.cpu_count() or 1, help="local worker processes")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="evaluate the design on the Dask cluster of this scheduler")
+    p.add_argument("--out", help="output directory (default reports/<spec name>/surrogate/)")
+    p.set_defaults(fn=cmd_surrogate)
 
     p = sub.add_parser("report", help="re-render DIR/index.html from DIR/results.sqlite without re-running")
     p.add_argument("dir", metavar="DIR", help="a directory 'workbench compare' or 'workbench run' wrote")

@@ -44,8 +44,8 @@ from workbench.units import to_si
 if TYPE_CHECKING:
     from workbench.problems.base import Variable
 
-__all__ = ["KINDS", "Effect", "Kind", "full_factorial", "interaction", "main_effects", "read_points",
-           "scaled", "unit_points"]
+__all__ = ["KINDS", "Effect", "Kind", "full_factorial", "interaction", "main_effects", "parse_header",
+           "read_points", "scaled", "unit_points"]
 
 Kind = Literal["full_factorial", "latin_hypercube", "sobol", "halton"]
 KINDS: tuple[str, ...] = get_args(Kind)
@@ -126,6 +126,23 @@ def scaled(points: np.ndarray, lower: Sequence[float], upper: Sequence[float]) -
 _HEADER = re.compile(r"\s*([A-Za-z_][A-Za-z0-9_]*)\s*(?:\[([^\]]*)\])?\s*")  # name [unit]
 
 
+def parse_header(path: Path, cells: Sequence[str]) -> list[tuple[str, str]]:
+    """(name, unit) of each cell of a CSV header ``name [unit]`` (``""``: no bracket).
+
+    Raises
+    ------
+    ValueError
+        One line naming the file and the cell that is neither ``name`` nor ``name [unit]``.
+    """
+    columns = []
+    for cell in cells:
+        match = _HEADER.fullmatch(cell)
+        if match is None:
+            raise ValueError(f"{path}: header cell {cell!r} is not 'name' or 'name [unit]'")
+        columns.append((match.group(1), (match.group(2) or "").strip()))
+    return columns
+
+
 def read_points(path: Path, variables: Sequence[Variable]) -> np.ndarray:
     """The points of a CSV file, one row per point, in SI and in the order of ``variables``.
 
@@ -148,12 +165,7 @@ def read_points(path: Path, variables: Sequence[Variable]) -> np.ndarray:
         raise ValueError(f"{path}: cannot be read as a UTF-8 CSV file ({exc.__class__.__name__})") from None
     if not rows:
         raise ValueError(f"{path}: empty; expected a header naming {', '.join(names)} and one row per point")
-    columns = []
-    for cell in rows[0]:
-        match = _HEADER.fullmatch(cell)
-        if match is None:
-            raise ValueError(f"{path}: header cell {cell!r} is not 'name' or 'name [unit]'")
-        columns.append((match.group(1), (match.group(2) or "").strip()))
+    columns = parse_header(path, rows[0])
     heads = [c for c, _ in columns]
     if sorted(heads) != sorted(names):
         raise ValueError(f"{path}: the header names {', '.join(heads)}; expected each of "

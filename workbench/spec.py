@@ -159,6 +159,11 @@ class RobustSpec(_Strict):
     check_points: int = Field(4096, ge=64, le=10_000_000)
 
 
+class SurrogateSpec(_Strict):
+    file: Annotated[str, Field(min_length=1, max_length=4096)]
+    outputs: list[Name] | None = Field(None, min_length=1, max_length=1000)
+
+
 class SpecFile(_Strict):
     family: Name
     name: Name | None = None
@@ -174,6 +179,7 @@ class SpecFile(_Strict):
     uncertain: dict[str, UncertainSpec] = Field({}, max_length=100)
     uncertainty: UncertaintySpec | None = None
     robust: RobustSpec | None = None
+    surrogate: SurrogateSpec | None = None
 
 
 class PresetFile(_Strict):
@@ -300,6 +306,24 @@ class Robust:
 
 
 @dataclass(frozen=True)
+class Surrogates:
+    """A validated ``[surrogate]`` table: the outputs the problem takes from the fitted surrogates in
+    ``file`` (absolute; its content, ``sha256``, is part of the spec hash) instead of the family's model
+    (``docs/surrogates.md``)."""
+
+    file: str
+    sha256: str
+    outputs: tuple[str, ...]
+
+    def load(self) -> dict[str, Any]:
+        """Output name to its :class:`~workbench.surrogates.io.TrainedSurrogate`."""
+        from workbench.surrogates import io
+
+        found = io.load(self.file)
+        return {o: found[o] for o in self.outputs}
+
+
+@dataclass(frozen=True)
 class Spec:
     """A validated problem spec, every quantity in SI."""
 
@@ -317,6 +341,7 @@ class Spec:
     sensitivity: Sensitivity | None = None
     uncertainty: Uncertainty | None = None
     robust: Robust | None = None
+    surrogate: Surrogates | None = None
 
     @cached_property
     def sha256(self) -> str:
@@ -333,6 +358,8 @@ class Spec:
                 "constraints": [vars(c) for c in self.constraints]}
         if self.robust is not None:  # a robust problem: its statistics and its sample define it
             body["robust"] = self.robust.settings
+        if self.surrogate is not None:  # the surrogates' content, not their file's place
+            body["surrogate"] = {"sha256": self.surrogate.sha256, "outputs": list(self.surrogate.outputs)}
         return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()
 
     def build(self) -> Problem:
@@ -340,6 +367,10 @@ class Spec:
         statistics of its outputs over the uncertain parameters' sample
         (:class:`~workbench.problems.robust_model.RobustModel`)."""
         family = FAMILIES[self.family]()
+        if self.surrogate is not None:
+            from workbench.problems.surrogate_model import SurrogateModel
+
+            family = SurrogateModel(family, self.surrogate.load())
         if self.robust is not None:
             from workbench.problems.robust_model import RobustModel
 
@@ -530,7 +561,8 @@ def load_spec(path: str | Path, roots: Roots = ()) -> Spec:
                 constraints=_constraints(path, family, shape),
                 study=_study(path, shape, tunes=bool(shape.variables), roots=roots),
                 doe=_doe(path, family, shape), sensitivity=_sensitivity(path, family, shape),
-                uncertainty=_uncertainty(path, family, shape), robust=_robust(path, family, shape))
+                uncertainty=_uncertainty(path, family, shape), robust=_robust(path, family, shape),
+                surrogate=_surrogate(path, family, shape))
 
 
 def _name(path: Path, shape: SpecFile) -> str:
@@ -876,6 +908,29 @@ def _robust(path: Path, family: type[Family], shape: SpecFile) -> Robust | None:
                 "correlation": None if u.joint.correlation is None else u.joint.correlation.tolist()}
     return Robust(statistics=statistics, sample=sample, joint=u.joint, settings=settings,
                   check_points=t.check_points, seed=t.seed)
+
+
+def _surrogate(path: Path, family: type[Family], shape: SpecFile) -> Surrogates | None:
+    """The ``[surrogate]`` table checked: a file of surrogates (``workbench surrogate`` writes one) of
+    outputs of this family over its parameters."""
+    from workbench.problems.surrogate_model import SurrogateModel
+    from workbench.surrogates import io
+
+    t = shape.surrogate
+    if t is None:
+        return None
+    file = (path.parent / t.file).resolve()
+    try:
+        found = io.load(file)
+        outputs = tuple(t.outputs if t.outputs is not None else found)
+        missing = [o for o in outputs if o not in found]
+        if missing:
+            raise ValueError(f"{file} has no surrogate of {missing[0]}; it has {', '.join(found)}")
+        SurrogateModel(family(), {o: found[o] for o in outputs})
+    except ValueError as exc:
+        raise SpecError(path, "surrogate.file", str(exc)) from None
+    sha = hashlib.sha256(file.read_bytes()).hexdigest()
+    return Surrogates(file=str(file), sha256=sha, outputs=outputs)
 
 
 def load_preset(name_or_path: str | Path, roots: Roots = ()) -> SolverPreset:

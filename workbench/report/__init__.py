@@ -10,11 +10,12 @@ from __future__ import annotations
 from workbench.report.render import (
     render_comparison,
     render_doe,
+    render_fitting,
     render_run,
     render_sampling,
     render_sensitivity,
 )
 from workbench.report.statistics import comparison_table
 
-__all__ = ["comparison_table", "render_comparison", "render_doe", "render_run", "render_sampling",
-           "render_sensitivity"]
+__all__ = ["comparison_table", "render_comparison", "render_doe", "render_fitting", "render_run",
+           "render_sampling", "render_sensitivity"]

@@ -154,8 +154,9 @@ def rebuild(recipe: Recipe) -> tuple[Spec, list[SolverPreset]]:
         parameters, family = text.get("parameters", {}), FAMILIES.get(text.get("family", ""))
         files = [str(parameters[p.name]) for p in (family.parameters if family else ())
                  if p.file and isinstance(parameters.get(p.name), str)]
-        design = text.get("doe", {}).get("file") if isinstance(text.get("doe"), dict) else None
-        files += [design] if isinstance(design, str) else []  # a CSV design beside the spec
+        for table in ("doe", "surrogate"):  # a CSV design, a file of surrogates beside the spec
+            named = text.get(table, {}).get("file") if isinstance(text.get(table), dict) else None
+            files += [named] if isinstance(named, str) else []
         ups = max((Path(f).parts.count("..") for f in files if not Path(f).is_absolute()), default=0)
         folder = Path(tmp, *["s"] * ups)  # deep enough for "../data.csv" to stay inside tmp
         folder.mkdir(parents=True, exist_ok=True)

@@ -33,6 +33,7 @@ from workbench.report.plots import convergence_svg, ecdf_svg, figure_markup, par
 from workbench.result import Result
 
 if TYPE_CHECKING:
+    from workbench.fitting import Fitted
     from workbench.sampling import Sampled
     from workbench.solvers.base import SolverPreset
     from workbench.spec import Spec
@@ -173,6 +174,17 @@ def render_sampling(spec: Spec, sampled: Sampled, out_dir: Path) -> Path:
         return render_sensitivity(problem, record, sampled.n_stored, indices(spec, sampled),
                                   spec.sensitivity.confidence, out_dir, sampled.failed)
     return render_doe(problem, record, sampled.points, out_dir, sampled.failed)
+
+
+def render_fitting(fitted: Fitted, out_dir: Path) -> Path:
+    """Write the report of a surrogate study (``surrogate.html``, :func:`workbench.report.fitting.
+    fitting_page`) to ``out_dir/index.html``."""
+    from workbench.report.fitting import fitting_page
+
+    page = fitting_page(fitted)
+    problem = fitted.spec.build()
+    return _write(out_dir, _template("surrogate.html").render(
+        title=_title(problem), problem=problem_view(problem), page=page, figures=_drawn(page.figures)))
 
 
 def render_sensitivity(problem: Problem, sampling: Sampling, n_stored: int, found: Mapping[str, Any],

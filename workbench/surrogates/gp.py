@@ -26,6 +26,7 @@ its posterior mean is the original's bit for bit.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -149,7 +150,11 @@ def fit_gp(X: Any, y: Any, seed: int = 0, restarts: int = 5) -> GaussianProcess:
     y_mean = float(y.mean())
     regressor = GaussianProcessRegressor(kernel, optimizer=_lbfgsb, n_restarts_optimizer=int(restarts),
                                          random_state=int(seed))
-    regressor.fit(x_scaling.forward(X), (y - y_mean) / y_sd)
+    from sklearn.exceptions import ConvergenceWarning
+
+    with warnings.catch_warnings():  # a noise level at its bound on noiseless physics data is expected
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        regressor.fit(x_scaling.forward(X), (y - y_mean) / y_sd)
     return GaussianProcess(x_scaling=x_scaling, y_mean=y_mean, y_sd=y_sd, regressor=regressor)
 
 
