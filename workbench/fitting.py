@@ -97,7 +97,7 @@ def _data(spec: Spec, out_dir: Path, data: Path | None, executor: Any, points: i
         try:
             columns = read_measurements(data, units)
         except ValueError as exc:
-            raise SpecError("--data", str(data), str(exc)) from None
+            raise SpecError("--data", "", str(exc)) from None
         return (f"{len(columns[names[0]]):,} measurements from {data}",
                 np.column_stack([columns[n] for n in names]), {o: columns[o] for o in outputs})
     from workbench import sampling

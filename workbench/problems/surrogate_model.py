@@ -27,8 +27,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from workbench.figures import ContourPlot, Figure, MatrixTable
 from workbench.models import backend as bk
-from workbench.problems.base import ControlFamily, EstimatorFamily, Family, Output, Parameter
+from workbench.problems.base import ControlFamily, EstimatorFamily, Family, Output, Parameter, Problem
 
 # the surrogate models (OSQP, SciPy's optimisers) are imported when one is wrapped, not with the catalogue
 if TYPE_CHECKING:
@@ -105,6 +106,10 @@ class SurrogateModel(Family):
         """The base family's check of parameters and decision variables."""
         self.base.validate(parameters, variables)
 
+    def figures(self, problem: Problem, x_best: Mapping[str, float]) -> list[Figure]:
+        """The optimum found on the surrogates verified on the physics (:func:`verify`)."""
+        return verify(problem, x_best)
+
     # Family.parameter and Family.output are class methods over class attributes; these are the base's
     def parameter(self, name: str) -> Parameter:
         return self.base.parameter(name)
@@ -126,3 +131,68 @@ def _prediction(trained: TrainedSurrogate, x: list[Any]) -> Any:
     if finite.any():
         y[finite] = trained.model.predict(X[finite])
     return y.reshape(columns[0].shape)[()]
+
+
+def verify(problem: Problem, x_best: Mapping[str, float]) -> list[Figure]:
+    """The surrogate optimum ``x_best`` of ``problem`` (over a :class:`SurrogateModel`) on the physics:
+    a table of each surrogate output predicted and computed by the base model, the error in units of
+    the surrogate's own test RMSE, and the same at the optimum of the physics problem (IPOPT, its
+    seeded starts), with what optimising the surrogate cost on the physics; then where the first
+    objective's surrogate misleads: its error over the plane of the first two variables."""
+    from dataclasses import replace
+
+    from workbench.solvers import solve
+    from workbench.spec import load_preset
+
+    family: SurrogateModel = problem.family  # type: ignore[assignment]
+    physics = replace(problem, family=family.base)
+    found = solve(physics, load_preset("ipopt"), 0)
+    designs = {"surrogate optimum": dict(x_best)}
+    if found.ok:
+        designs["physics optimum"] = dict(found.x)
+    rows, labels = [], []
+    for label, x in designs.items():
+        on_surrogate = problem.evaluate_point(x).outputs
+        on_physics = physics.evaluate_point(x).outputs
+        for name, trained in family.surrogates.items():
+            s, p = float(on_surrogate[name][0]), float(on_physics[name][0])
+            rows.append((s, p, s - p, (s - p) / trained.scores.test.rmse))
+            labels.append(f"{name} at the {label}")
+    objective = problem.objectives[0]
+    caption = ("The optimum found on the surrogates, on the physics: each surrogate output as predicted and "
+               "as the model computes it, the error, and the error in units of the surrogate's test RMSE")
+    if "physics optimum" in designs:
+        at_s = float(physics.evaluate_point(designs["surrogate optimum"]).outputs[objective.name][0])
+        at_p = float(physics.evaluate_point(designs["physics optimum"]).outputs[objective.name][0])
+        loss = -objective.sign * (at_p - at_s) / abs(at_p) * 100.0
+        caption += (f"; beside it, the physics problem's own optimum (IPOPT): the surrogate optimum gives "
+                    f"{loss:.3g} % of {objective.name} away on the physics")
+    table = MatrixTable(caption + ".", tuple(labels), ("surrogate", "physics", "error", "error / test RMSE"),
+                        tuple(rows))
+    figures: list[Figure] = [table]
+    if objective.name in family.surrogates and problem.n_var >= 2:
+        figures.append(_misleads(problem, physics, x_best, designs.get("physics optimum")))
+    return figures
+
+
+def _misleads(problem: Problem, physics: Problem, x_best: Mapping[str, float],
+              x_physics: Mapping[str, float] | None, points: int = 60) -> ContourPlot:
+    """The first objective's surrogate error over the first two variables, the others at ``x_best``."""
+    vi, vj = problem.variables[0], problem.variables[1]
+    gx, gy = np.linspace(vi.lower, vi.upper, points), np.linspace(vj.lower, vj.upper, points)
+    X = np.tile([x_best[v.name] for v in problem.variables], (points * points, 1))
+    X[:, 0], X[:, 1] = np.tile(gx, points), np.repeat(gy, points)
+    name = problem.objectives[0].name
+    surrogate, truth = problem.evaluate(X), physics.evaluate(X)
+    inside = (truth.domain <= 0).reshape(points, points)
+    error = np.where(inside, (surrogate.outputs[name] - truth.outputs[name]).reshape(points, points), np.nan)
+    marks = {"surrogate optimum": (x_best[vi.name], x_best[vj.name])}
+    if x_physics is not None:
+        marks["physics optimum"] = (x_physics[vi.name], x_physics[vj.name])
+    unit = problem.family.output(name).unit or "1"
+    return ContourPlot(f"Where the surrogate of {name} misleads: its prediction minus the physics over "
+                       f"{vi.name} and {vj.name}, the other variables at the surrogate optimum; grey hatched "
+                       "where the physics is infeasible.", gx, gy, error,
+                       truth.feasible.reshape(points, points),
+                       xlabel=f"{vi.name} ({vi.unit or '1'})", ylabel=f"{vj.name} ({vj.unit or '1'})",
+                       zlabel=f"error in {name} ({unit})", points=marks)
