@@ -54,6 +54,10 @@ class WesTraction(Family):
         Output("mobility_number", "", "B_n (Brixius), c_n (Wismer–Luth) or N_CI (Dwyer)"),
         Output("rolling_resistance_regression", "N",
                "Taghavifar–Mardani soil-bin regression RR(W, P, V), Eq. 3.35"),
+        Output("tractive_efficiency_soil_bin", "",
+               "TE = (GT - RR)/GT (1 - s) with the soil-bin rolling resistance RR(W, P, V) of Eq. 3.35 "
+               "for the motion resistance: the book's Sec. 5.3 tractive power efficiency over load, speed "
+               "and slip"),
     )
 
     def model(self, values: Mapping[str, Any]) -> dict[str, Any]:
@@ -61,13 +65,16 @@ class WesTraction(Family):
         out = traction.wes_traction(values["model"], load, values["slip"], values["tyre_width"],
                                     values["tyre_diameter"], values["section_height"],
                                     values["deflection"], values["cone_index"])
+        gross = out["gross_traction_coefficient"] * load
+        rolling = rr.taghavifar_mardani_rolling_resistance(load, values["inflation_pressure"],
+                                                           values["speed"])
         return {
             **out,
             "drawbar_pull": out["net_traction_coefficient"] * load,
-            "gross_traction": out["gross_traction_coefficient"] * load,
+            "gross_traction": gross,
             "motion_resistance": out["motion_resistance_coefficient"] * load,
-            "rolling_resistance_regression": rr.taghavifar_mardani_rolling_resistance(
-                load, values["inflation_pressure"], values["speed"]),
+            "rolling_resistance_regression": rolling,
+            "tractive_efficiency_soil_bin": (gross - rolling) / gross * (1.0 - values["slip"]),
         }
 
     def domain(self, values: Mapping[str, Any], n: int,
