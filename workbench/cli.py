@@ -624,6 +624,19 @@ def cmd_export(args: argparse.Namespace) -> int:
 
 
 # ------------------------------------------------------------------ parser
+def _points_parser(sub: Any, name: str, help: str, needs: str, fn: Any) -> argparse.ArgumentParser:
+    """The subcommand of a study that evaluates points of a spec: the spec, where the points go
+    (``--workers``, ``--scheduler``) and ``--out``."""
+    p = sub.add_parser(name, help=help)
+    p.add_argument("spec", help=f"a problem spec with {needs}, as for validate")
+    p.add_argument("--workers", type=WORKERS, default=os.cpu_count() or 1, help="local worker processes")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="evaluate on the Dask cluster of this scheduler instead of local processes")
+    p.add_argument("--out", help=f"output directory (default reports/<spec name>/{name}/)")
+    p.set_defaults(fn=fn)
+    return p
+
+
 def parser() -> argparse.ArgumentParser:
     ap = _Parser(prog="workbench", description="Optimisation workbench for off-road vehicle dynamics.",
                  epilog=f"Specs and presets: {NAMES_HELP}.")
@@ -665,40 +678,21 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="output directory (default reports/<spec name>/comparison/)")
     p.set_defaults(fn=cmd_compare)
 
-    p = sub.add_parser("doe", help="evaluate the spec's design of experiments ([doe]) into a SQLite store, "
-                                   "then a report")
-    p.add_argument("spec", help="a problem spec with a [doe] table, as for validate")
+    p = _points_parser(sub, "doe", "evaluate the spec's design of experiments ([doe]) into a SQLite "
+                                   "store, then a report", "a [doe] table", cmd_doe)
     p.add_argument("--points", type=_integer(1, 100_000_000, "points"),
                    help="number of points of a latin_hypercube, sobol (a power of two) or halton design "
                         "(default: the spec's)")
-    p.add_argument("--workers", type=WORKERS, default=os.cpu_count() or 1, help="local worker processes")
-    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
-                   help="evaluate on the Dask cluster of this scheduler instead of local processes")
-    p.add_argument("--out", help="output directory (default reports/<spec name>/doe/)")
-    p.set_defaults(fn=cmd_doe)
-
-    p = sub.add_parser("sensitivity", help="Sobol' indices or Morris effects of the spec's outputs to its "
-                                           "variables ([sensitivity]) into a SQLite store, then a report")
-    p.add_argument("spec", help="a problem spec with a [sensitivity] table, as for validate")
-    p.add_argument("--workers", type=WORKERS, default=os.cpu_count() or 1, help="local worker processes")
-    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
-                   help="evaluate on the Dask cluster of this scheduler instead of local processes")
-    p.add_argument("--out", help="output directory (default reports/<spec name>/sensitivity/)")
-    p.set_defaults(fn=cmd_sensitivity)
-
-    p = sub.add_parser("uncertainty", help="propagate the spec's uncertain parameters ([uncertain.NAME]) "
-                                           "to its outputs at one design, into a SQLite store, then a report")
-    p.add_argument("spec", help="a problem spec with [uncertain.NAME] tables, as for validate")
-    p.add_argument("--workers", type=WORKERS, default=os.cpu_count() or 1, help="local worker processes")
-    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
-                   help="evaluate on the Dask cluster of this scheduler instead of local processes")
-    p.add_argument("--out", help="output directory (default reports/<spec name>/uncertainty/)")
-    p.set_defaults(fn=cmd_uncertainty)
-
-    p = sub.add_parser("surrogate", help="fit surrogates (MLP, SVR, ANFIS, TS fuzzy, GP) of the spec's "
+    _points_parser(sub, "sensitivity", "Sobol' indices or Morris effects of the spec's outputs to its "
+                                       "variables ([sensitivity]) into a SQLite store, then a report",
+                   "a [sensitivity] table", cmd_sensitivity)
+    _points_parser(sub, "uncertainty", "propagate the spec's uncertain parameters ([uncertain.NAME]) to "
+                                       "its outputs at one design, into a SQLite store, then a report",
+                   "[uncertain.NAME] tables", cmd_uncertainty)
+    p = _points_parser(sub, "surrogate", "fit surrogates (MLP, SVR, ANFIS, TS fuzzy, GP) of the spec's "
                                          "objectives and constraints to its design of experiments or to "
-                                         "measurements; write DIR/surrogates.json and a report")
-    p.add_argument("spec", help="a problem spec with a [doe] table (or give --data), as for validate")
+                                         "measurements; write DIR/surrogates.json and a report",
+                       "a [doe] table (or give --data)", cmd_surrogate)
     p.add_argument("--data", help="a CSV of measurements, header 'name [unit]' per variable and output")
     p.add_argument("--kinds", help="comma-separated kinds to train (default: mlp,svr,anfis,ts_fuzzy,gp)")
     p.add_argument("--repeats", type=_integer(2, 100, "allowed: 2 … 100"), default=5,
@@ -707,11 +701,6 @@ def parser() -> argparse.ArgumentParser:
                    help="resize the spec's design of experiments (as for doe)")
     p.add_argument("--max-points", type=_integer(20, 1_000_000, "allowed: 20 … 1000000"), default=400,
                    help="train on at most this many points, a seeded random subset (default 400)")
-    p.add_argument("--workers", type=WORKERS, default=os.cpu_count() or 1, help="local worker processes")
-    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
-                   help="evaluate the design on the Dask cluster of this scheduler")
-    p.add_argument("--out", help="output directory (default reports/<spec name>/surrogate/)")
-    p.set_defaults(fn=cmd_surrogate)
 
     p = sub.add_parser("report", help="re-render DIR/index.html from DIR/results.sqlite without re-running")
     p.add_argument("dir", metavar="DIR", help="a directory 'workbench compare' or 'workbench run' wrote")

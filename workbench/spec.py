@@ -682,6 +682,14 @@ def _study(path: Path, shape: SpecFile, tunes: bool, roots: list[str | Path]) ->
     return Study(solvers=list(s.solvers), repeats=s.repeats, budget=s.budget, first_seed=s.first_seed)
 
 
+def _power_of_two(path: Path, key: str, n: int, what: str) -> None:
+    """Refuse ``n`` unless it is a power of two (a Sobol' net keeps its balance only then)."""
+    if n & (n - 1):
+        low = 1 << (n.bit_length() - 1)
+        raise SpecError(path, key, f"{what} keeps its balance only with a power of two of points: got {n}, "
+                                   f"use {low} or {2 * low}")
+
+
 def _doe(path: Path, family: type[Family], shape: SpecFile) -> Doe | None:
     """The ``[doe]`` table checked against the variables: the settings its design takes, a power of two
     of Sobol' points, a readable CSV design inside the bounds, known outputs."""
@@ -722,10 +730,7 @@ def _doe(path: Path, family: type[Family], shape: SpecFile) -> Doe | None:
                                                 f"{MAX_DOE_POINTS:,}")
     elif d.design == "sobol":
         n = int(d.points)
-        if n & (n - 1):
-            low = 1 << (n.bit_length() - 1)
-            raise SpecError(path, "doe.points", f"a Sobol' design keeps its balance only with a power of "
-                                                f"two of points: got {n}, use {low} or {2 * low}")
+        _power_of_two(path, "doe.points", n, "a Sobol' design")
     elif d.design == "file":
         file = (path.parent / str(d.file)).resolve()
         try:
@@ -773,10 +778,8 @@ def _sensitivity(path: Path, family: type[Family], shape: SpecFile) -> Sensitivi
         raise SpecError(path, f"sensitivity.{size}", f"method {t.method!r} needs {size!r}")
     if getattr(t, other) is not None:
         raise SpecError(path, f"sensitivity.{other}", f"method {t.method!r} takes {size!r}, not {other!r}")
-    if t.method == "sobol" and t.points & (t.points - 1):
-        low = 1 << (t.points.bit_length() - 1)
-        raise SpecError(path, "sensitivity.points", f"Sobol' indices need a power of two of base points: "
-                                                    f"got {t.points}, use {low} or {2 * low}")
+    if t.method == "sobol":
+        _power_of_two(path, "sensitivity.points", t.points, "Saltelli's design of Sobol' base points")
     if t.method == "morris" and t.levels % 2:
         raise SpecError(path, "sensitivity.levels", f"a Morris grid needs an even number of levels, got "
                                                     f"{t.levels}")
@@ -897,10 +900,8 @@ def _robust(path: Path, family: type[Family], shape: SpecFile) -> Robust | None:
         statistics[name] = Statistic("chance", q=c.probability, limit=limit, side=sides[0])
     u = _uncertainty(path, family, shape)
     assert u is not None
-    if t.method == "sobol" and t.samples & (t.samples - 1):
-        low = 1 << (t.samples.bit_length() - 1)
-        raise SpecError(path, "robust.samples", f"a Sobol' sample keeps its balance only with a power of two "
-                                                f"of points: got {t.samples}, use {low} or {2 * low}")
+    if t.method == "sobol":
+        _power_of_two(path, "robust.samples", t.samples, "a Sobol' sample")
     sample = u.joint.sample(t.samples, t.method, t.seed)
     settings = {"samples": t.samples, "method": t.method, "seed": t.seed,
                 "statistics": {k: vars(v) for k, v in statistics.items()},
