@@ -110,7 +110,7 @@ def uncertainty_page(spec: Spec, problem: Problem, sampling: Sampling,
                               chaos_note=o.chaos_note, **chaos))
         figures.append(_distribution(spec, name, units[name], o, factor))
         if o.convergence:
-            figures.append(_convergence(name, units[name], o.convergence, factor))
+            figures += _convergence(name, units[name], o.convergence, factor)
     violations = []
     for v in found.violations:
         shown, factor = display_unit(units[v.constraint])
@@ -161,16 +161,35 @@ def _distribution(spec: Spec, name: str, unit: str, o: Any, factor: float) -> Li
                     yscale="linear")
 
 
-def _convergence(name: str, unit: str, points: list[Any], factor: float) -> LinePlot:
+def _convergence(name: str, unit: str, points: list[Any], factor: float) -> list[LinePlot]:
+    """The mean, and the standard deviation and quantiles, of the first n points against n, each with its
+    interval (dashed, in the estimate's colour)."""
     shown = format_unit(display_unit(unit)[0]) or "1"
     n = np.array([c.n for c in points], dtype=float)
-    mean = np.array([c.mean.value for c in points]) * factor
-    low = np.array([c.mean.lower for c in points]) * factor
-    high = np.array([c.mean.upper for c in points]) * factor
     gap = [np.nan]
-    return LinePlot(f"Convergence of the mean of {name} with the number of points, with its interval "
-                    "(t interval of the first n points, which treats them as independent).",
-                    {"mean": Curve(n, mean),
-                     "interval": Curve(np.r_[n, gap, n], np.r_[low, gap, high], "dashed")},
-                    xlabel="points (1)", ylabel=f"mean {name} ({shown})", xscale="log", yscale="linear",
-                    colors={"mean": "C0", "interval": "C0"})
+
+    def band(estimates: list[Any]) -> tuple[np.ndarray, Curve]:
+        value = np.array([e.value for e in estimates]) * factor
+        low = np.array([e.lower for e in estimates]) * factor
+        high = np.array([e.upper for e in estimates]) * factor
+        return value, Curve(np.r_[n, gap, n], np.r_[low, gap, high], "dashed")
+
+    mean, mean_band = band([c.mean for c in points])
+    sd, sd_band = band([c.sd for c in points])
+    spread_curves: dict[str, Curve] = {"sd": Curve(n, sd), "sd interval": sd_band}
+    colors = {"sd": "C0", "sd interval": "C0"}
+    for k, q in enumerate(points[0].quantile_levels):
+        value, interval = band([c.quantiles[k] for c in points])
+        label = f"{100 * q:g} % quantile"
+        spread_curves[label], spread_curves[f"{label} interval"] = Curve(n, value), interval
+        colors[label] = colors[f"{label} interval"] = f"C{k + 1}"
+    return [
+        LinePlot(f"Convergence of the mean of {name} with the number of points, with its interval (t "
+                 "interval of the first n points, which treats them as independent).",
+                 {"mean": Curve(n, mean), "interval": mean_band}, xlabel="points (1)",
+                 ylabel=f"mean {name} ({shown})", xscale="log", yscale="linear",
+                 colors={"mean": "C0", "interval": "C0"}),
+        LinePlot(f"Convergence of the standard deviation and the quantiles of {name}, each with its "
+                 "interval (dashed): kurtosis-corrected for the standard deviation, order statistics for the "
+                 "quantiles.", spread_curves, xlabel="points (1)", ylabel=f"{name} ({shown})", xscale="log",
+                 yscale="linear", colors=colors)]
