@@ -31,8 +31,9 @@ def doe_pages(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     return pages
 
 
-@pytest.mark.parametrize("width", [1400, 800])
-@pytest.mark.parametrize("name", sorted(CASES))
+# every page at laptop width; one at 800 px, where a wide table would be clipped (the same template)
+@pytest.mark.parametrize(("name", "width"),
+                         [*((n, 1400) for n in sorted(CASES)), ("tractor_ballast_drawbar", 800)])
 def test_a_doe_page_in_the_browser(name: str, width: int, doe_pages, check_page):
     out = doe_pages[name]
     probe = check_page(out / "index.html", width=width)

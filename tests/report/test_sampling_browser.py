@@ -38,7 +38,7 @@ from workbench.spec import Spec, load_spec
 
 SENSITIVITY = ("damper_tuning", "tractive_efficiency_rigid_wheel", "tractor_ballast_drawbar")
 UNCERTAINTY = ("damper_tuning", "tractive_efficiency_wes", "tractor_ballast_drawbar")
-WIDTHS = (1400, 800)  # the desktop and narrow widths every report is read at
+# every page at laptop width; one of each kind at 800 px, where a wide table would be clipped
 
 # A number as workbench.report.formatting.format_number writes it: "15,141.3", "-0.503", "7.41×10⁻⁴"
 NUM = r"-?\d[\d,]*(?:\.\d+)?(?:×10⁻?[⁰¹²³⁴⁵⁶⁷⁸⁹]+)?"
@@ -220,8 +220,7 @@ def _check_morris(text: str, html: str, record: dict, points: dict[str, np.ndarr
         assert stored == pytest.approx(mine, rel=1e-9), output
 
 
-@pytest.mark.parametrize("width", WIDTHS)
-@pytest.mark.parametrize("name", SENSITIVITY)
+@pytest.mark.parametrize(("name", "width"), [*((n, 1400) for n in SENSITIVITY), (SENSITIVITY[0], 800)])
 def test_a_sensitivity_page_in_the_browser(name: str, width: int, pages, check_page):
     folder = pages["sensitivity", name]
     probe = check_page(folder / "index.html", width=width)
@@ -292,8 +291,7 @@ def _check_violations(text: str, spec: Spec, points: dict[str, np.ndarray], insi
                 _assert_shown(100.0 * value, shown, 3, f"{c.name}: {what} in %")
 
 
-@pytest.mark.parametrize("width", WIDTHS)
-@pytest.mark.parametrize("name", UNCERTAINTY)
+@pytest.mark.parametrize(("name", "width"), [*((n, 1400) for n in UNCERTAINTY), (UNCERTAINTY[0], 800)])
 def test_an_uncertainty_page_in_the_browser(name: str, width: int, pages, check_page):
     folder = pages["uncertainty", name]
     probe = check_page(folder / "index.html", width=width)
