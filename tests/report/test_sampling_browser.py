@@ -38,7 +38,8 @@ from workbench.spec import Spec, load_spec
 
 SENSITIVITY = ("damper_tuning", "tractive_efficiency_rigid_wheel", "tractor_ballast_drawbar")
 UNCERTAINTY = ("damper_tuning", "tractive_efficiency_wes", "tractor_ballast_drawbar")
-# every page at laptop width; one of each kind at 800 px, where a wide table would be clipped
+# a Sobol' and a Morris page and one uncertainty page in the default run, at 1400 and 800 px (where a wide
+# table would be clipped); every catalogue page at 1400 px with `make test-slow`
 
 # A number as workbench.report.formatting.format_number writes it: "15,141.3", "-0.503", "7.41×10⁻⁴"
 NUM = r"-?\d[\d,]*(?:\.\d+)?(?:×10⁻?[⁰¹²³⁴⁵⁶⁷⁸⁹]+)?"
@@ -70,17 +71,25 @@ def _assert_shown(mine: float, text: str, digits: int, what: str) -> None:
     assert abs(mine - shown) <= half + 1e-9 * abs(shown), f"{what}: page {text}, store {mine!r} (± {half:g})"
 
 
+class _Pages(dict):
+    """(kind, spec name) to the folder of its report, each study run the first time it is asked for."""
+
+    def __init__(self, root: Path):
+        super().__init__()
+        self.root = root
+
+    def __missing__(self, key: tuple[str, str]) -> Path:
+        kind, name = key
+        folder = self.root / f"{name}-{kind}"
+        proc = call_cli(kind, name, "--workers", "1", "--out", str(folder), cwd=REPO)
+        assert proc.returncode == 0, proc.stderr
+        self[key] = folder
+        return folder
+
+
 @pytest.fixture(scope="module")
 def pages(tmp_path_factory: pytest.TempPathFactory) -> dict[tuple[str, str], Path]:
-    root = tmp_path_factory.mktemp("sampling")
-    out = {}
-    for kind, names in (("sensitivity", SENSITIVITY), ("uncertainty", UNCERTAINTY)):
-        for name in names:
-            folder = root / f"{name}-{kind}"
-            proc = call_cli(kind, name, "--workers", "1", "--out", str(folder), cwd=REPO)
-            assert proc.returncode == 0, proc.stderr
-            out[kind, name] = folder
-    return out
+    return _Pages(tmp_path_factory.mktemp("sampling"))
 
 
 def _stored(folder: Path) -> tuple[dict, dict[str, np.ndarray]]:
@@ -220,7 +229,9 @@ def _check_morris(text: str, html: str, record: dict, points: dict[str, np.ndarr
         assert stored == pytest.approx(mine, rel=1e-9), output
 
 
-@pytest.mark.parametrize(("name", "width"), [*((n, 1400) for n in SENSITIVITY), (SENSITIVITY[0], 800)])
+@pytest.mark.parametrize(("name", "width"), [("tractor_ballast_drawbar", 1400), ("damper_tuning", 800),
+                                             pytest.param("tractive_efficiency_rigid_wheel", 1400,
+                                                          marks=pytest.mark.slow)])
 def test_a_sensitivity_page_in_the_browser(name: str, width: int, pages, check_page):
     folder = pages["sensitivity", name]
     probe = check_page(folder / "index.html", width=width)
@@ -291,7 +302,9 @@ def _check_violations(text: str, spec: Spec, points: dict[str, np.ndarray], insi
                 _assert_shown(100.0 * value, shown, 3, f"{c.name}: {what} in %")
 
 
-@pytest.mark.parametrize(("name", "width"), [*((n, 1400) for n in UNCERTAINTY), (UNCERTAINTY[0], 800)])
+@pytest.mark.parametrize(("name", "width"), [("tractor_ballast_drawbar", 800),
+                                             *(pytest.param(n, 1400, marks=pytest.mark.slow)
+                                               for n in UNCERTAINTY)])
 def test_an_uncertainty_page_in_the_browser(name: str, width: int, pages, check_page):
     folder = pages["uncertainty", name]
     probe = check_page(folder / "index.html", width=width)
