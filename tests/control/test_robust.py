@@ -177,6 +177,7 @@ def test_worst_case_with_real_block(k_balanced) -> None:
     assert hinf_norm(closed).norm == pytest.approx(wc.lower, rel=1e-6)
 
 
+@pytest.mark.slow  # 20 s: the mixed lower bound over 40 frequencies; the complex-block tests stay default
 def test_real_blocks_count(k_balanced) -> None:
     """Actuator (complex) + mass + damper (real): the mixed lower bound is a certificate — its Δ, closed
     into the quarter car rebuilt with mb (1 + p_m δ_m), bs (1 + p_b δ_b), ActNom (1 + Wunc δ_act(s)), puts a

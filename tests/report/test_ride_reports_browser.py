@@ -49,6 +49,7 @@ def _captions(probe: dict) -> list[str]:
     return [line for line in probe["text"].splitlines() if line.startswith("Figure ")]
 
 
+@pytest.mark.slow  # 20 s: the full-car family's report, as its family browser case (issue 12)
 def test_full_car_report_shows_seat_psd_and_transmissibilities(small_pso, check_page, tmp_path: Path):
     page = _compare("full_car_tuning", str(small_pso), tmp_path / "full_car")
     probe = check_page(page)
@@ -80,6 +81,7 @@ pop_size = 20
 """
 
 
+@pytest.mark.slow  # 13 s: a full-car Pareto study
 def test_full_car_pareto_report_marks_the_baseline_on_every_projection(check_page, tmp_path: Path):
     preset = tmp_path / "nsga2_small.toml"
     preset.write_text(SMALL_NSGA2)
