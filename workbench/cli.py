@@ -546,8 +546,8 @@ def cmd_report(args: argparse.Namespace) -> int:
                 record = samplings[-1]
                 spec, _ = provenance.rebuild(record.recipe)
                 return _sampling_report(spec, Sampled(record, store.points(record), ran_now=0,
-                                                      failed=store.chunk_messages(record.sha256),
-                                                      store=store.path), folder)
+                                                      failed=store.chunk_messages(record.sha256)),
+                                       folder)
             if recipe is None:
                 raise SpecError(path, "provenance", "keeps no spec and preset texts (stored by a workbench "
                                                     "that did not record them); run its compare command "

@@ -133,7 +133,6 @@ class Sampled:
     points: dict[str, np.ndarray]
     ran_now: int
     failed: dict[int, str] = field(default_factory=dict)
-    store: Path = Path()
 
     @property
     def n_stored(self) -> int:
@@ -183,7 +182,7 @@ def sample(points: PointSet, store: Store | str | Path, executor: Any = None, *,
             if progress is not None:
                 progress(stored, record.n_points)
         return Sampled(record, opened.points(record), ran_now=len(todo),
-                       failed=opened.chunk_messages(record.sha256), store=Path(opened.path))
+                       failed=opened.chunk_messages(record.sha256))
     finally:
         if own:
             opened.close()

@@ -682,6 +682,13 @@ def _study(path: Path, shape: SpecFile, tunes: bool, roots: list[str | Path]) ->
     return Study(solvers=list(s.solvers), repeats=s.repeats, budget=s.budget, first_seed=s.first_seed)
 
 
+def _varies_variables(path: Path, shape: SpecFile, table: str, what: str) -> None:
+    """Refuse a study table (``table``, ``what`` it is) on a spec without decision variables."""
+    if not shape.variables:
+        raise SpecError(path, table, f"{what} varies decision variables and this spec has none; give "
+                                     "[variables] with bounds")
+
+
 def _power_of_two(path: Path, key: str, n: int, what: str) -> None:
     """Refuse ``n`` unless it is a power of two (a Sobol' net keeps its balance only then)."""
     if n & (n - 1):
@@ -696,9 +703,7 @@ def _doe(path: Path, family: type[Family], shape: SpecFile) -> Doe | None:
     d = shape.doe
     if d is None:
         return None
-    if not shape.variables:
-        raise SpecError(path, "doe", "a design of experiments varies decision variables and this spec has "
-                                     "none; give [variables] with bounds")
+    _varies_variables(path, shape, "doe", "a design of experiments")
     names = list(shape.variables)
     takes = {"full_factorial": {"levels"}, "file": {"file"}}.get(d.design, {"points"})
     for key in ("points", "levels", "file"):
@@ -769,9 +774,7 @@ def _sensitivity(path: Path, family: type[Family], shape: SpecFile) -> Sensitivi
     t = shape.sensitivity
     if t is None:
         return None
-    if not shape.variables:
-        raise SpecError(path, "sensitivity", "a sensitivity study varies decision variables and this spec "
-                                             "has none; give [variables] with bounds")
+    _varies_variables(path, shape, "sensitivity", "a sensitivity study")
     size = "points" if t.method == "sobol" else "trajectories"
     other = "trajectories" if t.method == "sobol" else "points"
     if getattr(t, size) is None:

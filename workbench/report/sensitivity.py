@@ -55,7 +55,6 @@ class SensitivityPage:
     sampling: Sampling
     n_stored: int
     sections: list[OutputSection]
-    columns: list[str]
     figures: list[Figure]
     confidence: float
     failed_chunks: dict[int, str]
@@ -111,9 +110,7 @@ def sensitivity_page(problem: Problem, sampling: Sampling, n_stored: int, found:
         section, charts = _section(problem, output, result)
         sections.append(section)
         figures += charts
-    method = sampling.settings["method"]
-    columns = ["S1", "ST"] if method == "sobol" else ["mu_star", "mu", "sigma"]
-    return SensitivityPage(sampling, n_stored, sections, columns, figures, confidence, dict(failed))
+    return SensitivityPage(sampling, n_stored, sections, figures, confidence, dict(failed))
 
 
 def interactions_text(value: float | None) -> str:
